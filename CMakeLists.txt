@@ -1,0 +1,130 @@
+# yade-bcm: bonded-cell fracture plug-in for YADE 2025.x (with CGAL polyhedra).
+#
+# Configure against an existing YADE source tree and its CMake build folder:
+#   cmake -S . -B build -DYADE_SOURCE_DIR=/path/trunk-2025.2.0 -DYADE_BUILD_DIR=/path/build
+# (scripts/setup does this for the YADE it builds).  Compile definitions and flags are read from
+# YADE's own build (the pkg_polyhedra target), because class layouts depend on them.
+cmake_minimum_required(VERSION 3.16)
+project(yade-bcm LANGUAGES CXX)
+
+set(YADE_SOURCE_DIR "" CACHE PATH "YADE 2025.x source tree (the folder holding core/, lib/, pkg/)")
+set(YADE_BUILD_DIR "" CACHE PATH "YADE's CMake build folder for that tree (holds config.py)")
+set(YADE_INSTALL_PREFIX "" CACHE PATH "YADE installation prefix; empty: the prefix YADE was configured with")
+option(BCM_BUILD_TESTS "Build the C++ unit tests (needs GoogleTest)" ON)
+
+# ---------------------------------------------------------------- find and check YADE
+foreach(var YADE_SOURCE_DIR YADE_BUILD_DIR)
+  if(NOT ${var})
+    message(FATAL_ERROR "yade-bcm: set -D${var}=... (see README.md, or run scripts/setup which builds YADE and sets it)")
+  endif()
+endforeach()
+if(NOT EXISTS "${YADE_SOURCE_DIR}/pkg/polyhedra/Polyhedra.hpp")
+  message(FATAL_ERROR "yade-bcm: YADE_SOURCE_DIR=${YADE_SOURCE_DIR} is not a YADE source tree with pkg/polyhedra/Polyhedra.hpp")
+endif()
+set(_yade_config "${YADE_BUILD_DIR}/config.py")
+set(_yade_flags "${YADE_BUILD_DIR}/CMakeFiles/pkg_polyhedra.dir/flags.make")
+if(NOT EXISTS "${_yade_config}" OR NOT EXISTS "${_yade_flags}")
+  message(FATAL_ERROR "yade-bcm: YADE_BUILD_DIR=${YADE_BUILD_DIR} is not a configured YADE build folder with polyhedra "
+                      "(missing config.py or CMakeFiles/pkg_polyhedra.dir/flags.make); configure YADE with -DENABLE_CGAL=ON")
+endif()
+
+# Reads  name='value'  from YADE's config.py.
+function(yade_config_value name out)
+  file(STRINGS "${_yade_config}" _line REGEX "^${name}=")
+  list(GET _line 0 _line)
+  string(REGEX REPLACE "^${name}='([^']*)'.*" "\\1" _value "${_line}")
+  set(${out} "${_value}" PARENT_SCOPE)
+endfunction()
+yade_config_value(version YADE_VERSION)
+yade_config_value(suffix YADE_SUFFIX)
+yade_config_value(libPATH YADE_LIBPATH)
+yade_config_value(prefix YADE_CONFIGURED_PREFIX)
+file(STRINGS "${_yade_config}" _features REGEX "^features=")
+string(REGEX REPLACE "^features=.([^']*).*" "\\1" _features_list "${_features}")
+
+file(READ "${YADE_SOURCE_DIR}/RELEASE" YADE_SOURCE_VERSION)
+string(STRIP "${YADE_SOURCE_VERSION}" YADE_SOURCE_VERSION)
+if(NOT YADE_VERSION STREQUAL YADE_SOURCE_VERSION)
+  message(FATAL_ERROR "yade-bcm: the YADE build in ${YADE_BUILD_DIR} is version '${YADE_VERSION}' but the headers in "
+                      "${YADE_SOURCE_DIR} are version '${YADE_SOURCE_VERSION}'; both must come from the same tree")
+endif()
+if(NOT YADE_VERSION MATCHES "^2025\\.")
+  message(FATAL_ERROR "yade-bcm: needs YADE 2025.x, found ${YADE_VERSION}")
+endif()
+
+file(STRINGS "${_yade_flags}" _defines REGEX "^CXX_DEFINES = ")
+file(STRINGS "${_yade_flags}" _flags REGEX "^CXX_FLAGS = ")
+file(STRINGS "${_yade_flags}" _includes REGEX "^CXX_INCLUDES = ")
+string(REGEX REPLACE "^CXX_[A-Z]+ = " "" _defines "${_defines}")
+string(REGEX REPLACE "^CXX_[A-Z]+ = " "" _flags "${_flags}")
+string(REGEX REPLACE "^CXX_[A-Z]+ = " "" _includes "${_includes}")
+separate_arguments(_defines UNIX_COMMAND "${_defines}")
+separate_arguments(_flags UNIX_COMMAND "${_flags}")
+separate_arguments(_includes UNIX_COMMAND "${_includes}")
+list(FILTER _defines EXCLUDE REGEX "_EXPORTS$")
+set(YADE_COMPILE_OPTIONS ${_defines} ${_flags})
+set(YADE_INCLUDE_DIRS "")
+foreach(_inc IN LISTS _includes)
+  string(REGEX REPLACE "^-I" "" _inc "${_inc}")
+  list(APPEND YADE_INCLUDE_DIRS "${_inc}")
+endforeach()
+
+if(NOT _features MATCHES "CGAL" OR NOT "-DYADE_CGAL" IN_LIST YADE_COMPILE_OPTIONS)
+  message(FATAL_ERROR "yade-bcm: the YADE in ${YADE_BUILD_DIR} was built without CGAL (features:${_features_list}); "
+                      "Polyhedra needs it: reconfigure YADE with -DENABLE_CGAL=ON (scripts/setup does)")
+endif()
+
+if(NOT YADE_INSTALL_PREFIX)
+  set(YADE_INSTALL_PREFIX "${YADE_CONFIGURED_PREFIX}")
+endif()
+set(YADE_LIB_DIR "${YADE_INSTALL_PREFIX}/${YADE_LIBPATH}/yade${YADE_SUFFIX}")
+set(YADE_EXECUTABLE "${YADE_INSTALL_PREFIX}/bin/yade${YADE_SUFFIX}")
+message(STATUS "yade-bcm: YADE ${YADE_VERSION} (features:${_features_list}), libraries in ${YADE_LIB_DIR}")
+
+# YADE's flags already hold the optimisation level; do not stack CMake's on top of them.
+set(CMAKE_CXX_FLAGS_RELEASE "")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-g")
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+find_package(Boost REQUIRED COMPONENTS python311 system)
+find_package(Python3 REQUIRED COMPONENTS Development)
+find_library(GMP_LIBRARY gmp REQUIRED)
+find_library(MPFR_LIBRARY mpfr REQUIRED)
+
+# ---------------------------------------------------------------- pure core (no YADE)
+# Geometry, interface law and checks: testable without a scene.  Compiled with YADE's flags anyway,
+# since Eigen's memory layout depends on them and these objects go into the plug-in.
+add_library(bcm_core STATIC
+  pkg/common/Validation.cpp
+  pkg/geometry/ExactPolytope.cpp
+  pkg/geometry/Tessellation.cpp
+)
+target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
+target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
+target_link_libraries(bcm_core PUBLIC ${GMP_LIBRARY} ${MPFR_LIBRARY})
+
+# ---------------------------------------------------------------- the YADE plug-in
+add_library(yade_bcm SHARED
+  pkg/yade/BondedCellMat.cpp
+)
+target_include_directories(yade_bcm PRIVATE ${YADE_INCLUDE_DIRS})
+target_link_libraries(yade_bcm PRIVATE bcm_core Boost::python311 Python3::Python)
+set_target_properties(yade_bcm PROPERTIES INSTALL_RPATH "${YADE_LIB_DIR}")
+install(TARGETS yade_bcm LIBRARY DESTINATION "${YADE_LIB_DIR}/bcm")
+
+# Where the launcher (scripts/yade-bcm) finds this YADE and the installed plug-in.
+file(WRITE "${PROJECT_BINARY_DIR}/bcm-paths.sh"
+  "YADE_EXECUTABLE='${YADE_EXECUTABLE}'\nBCM_PLUGIN='${YADE_LIB_DIR}/bcm/libyade_bcm.so'\n")
+
+# ---------------------------------------------------------------- C++ unit tests
+if(BCM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_executable(bcm_unit_tests
+    tests/unit/test_validation.cpp
+    tests/unit/test_tessellation.cpp
+  )
+  target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(bcm_unit_tests)
+endif()

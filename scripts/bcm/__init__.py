@@ -1,0 +1,17 @@
+"""yade-bcm: bonded-cell fracture of brittle particles in YADE (Python side).
+
+Import inside YADE, i.e. in a script run with ``scripts/yade-bcm -n -x script.py``.
+"""
+try:
+    import yade  # noqa: F401
+    from yade import wrapper as _wrapper
+except ImportError as exc:  # plain python, not YADE
+    raise ImportError("bcm must be imported inside YADE: run your script with scripts/yade-bcm -x script.py") from exc
+
+if not hasattr(_wrapper, "BondedCellMat"):
+    raise ImportError("the yade-bcm plug-in is not loaded in this YADE (BondedCellMat missing); "
+                      "run scripts/setup, then start YADE with scripts/yade-bcm")
+
+__version__ = "0.1.0"
+
+from yade.wrapper import BondedCellMat  # noqa: E402,F401
