@@ -98,19 +98,38 @@ add_library(bcm_core STATIC
   pkg/common/Validation.cpp
   pkg/geometry/ExactPolytope.cpp
   pkg/geometry/Tessellation.cpp
+  pkg/geometry/YadeShape.cpp
+  pkg/geometry/SharedFaces.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
 target_link_libraries(bcm_core PUBLIC ${GMP_LIBRARY} ${MPFR_LIBRARY})
 
 # ---------------------------------------------------------------- the YADE plug-in
+find_library(YADE_CORE_LIBRARY yade PATHS "${YADE_LIB_DIR}" NO_DEFAULT_PATH)
+if(NOT YADE_CORE_LIBRARY)
+  message(FATAL_ERROR "yade-bcm: libyade.so not found in ${YADE_LIB_DIR}: install YADE first (make install in its build folder)")
+endif()
 add_library(yade_bcm SHARED
   pkg/yade/BondedCellMat.cpp
+  pkg/yade/BondedInterface.cpp
 )
 target_include_directories(yade_bcm PRIVATE ${YADE_INCLUDE_DIRS})
-target_link_libraries(yade_bcm PRIVATE bcm_core Boost::python311 Python3::Python)
+target_link_libraries(yade_bcm PRIVATE bcm_core ${YADE_CORE_LIBRARY} Boost::python311 Python3::Python)
 set_target_properties(yade_bcm PROPERTIES INSTALL_RPATH "${YADE_LIB_DIR}")
 install(TARGETS yade_bcm LIBRARY DESTINATION "${YADE_LIB_DIR}/bcm")
+
+# The native half of the `bcm` Python package.  Its name does not start with "lib", so YADE does not
+# load it as a plug-in; bcm/__init__.py imports it from the same folder.
+add_library(bcm_native MODULE
+  pkg/python/NativeModule.cpp
+  pkg/python/GeometryBindings.cpp
+  pkg/python/SceneBindings.cpp
+)
+target_include_directories(bcm_native PRIVATE ${YADE_INCLUDE_DIRS})
+target_link_libraries(bcm_native PRIVATE bcm_core ${YADE_CORE_LIBRARY} Boost::python311 Python3::Python)
+set_target_properties(bcm_native PROPERTIES PREFIX "" OUTPUT_NAME "_bcm_native" INSTALL_RPATH "${YADE_LIB_DIR}")
+install(TARGETS bcm_native LIBRARY DESTINATION "${YADE_LIB_DIR}/bcm")
 
 # Where the launcher (scripts/yade-bcm) finds this YADE and the installed plug-in.
 file(WRITE "${PROJECT_BINARY_DIR}/bcm-paths.sh"

@@ -3,7 +3,6 @@
 Import inside YADE, i.e. in a script run with ``scripts/yade-bcm -n -x script.py``.
 """
 try:
-    import yade  # noqa: F401
     from yade import wrapper as _wrapper
 except ImportError as exc:  # plain python, not YADE
     raise ImportError("bcm must be imported inside YADE: run your script with scripts/yade-bcm -x script.py") from exc
@@ -14,4 +13,8 @@ if not hasattr(_wrapper, "BondedCellMat"):
 
 __version__ = "0.1.0"
 
-from yade.wrapper import BondedCellMat  # noqa: E402,F401
+from yade.wrapper import BondedCellMat, BondedInterfaceGeom, BondedInterfacePhys  # noqa: E402,F401
+
+from . import shapes  # noqa: E402,F401
+from ._native import native  # noqa: E402,F401
+from .particle import Interface, Particle, build_cells, build_particle, random_orientation  # noqa: E402,F401

@@ -5,7 +5,8 @@ import os
 import sys
 import unittest
 
-here = os.path.dirname(os.path.abspath(__file__))
+# YADE runs scripts through exec(): __file__ is YADE's own, sys.argv[0] is this script.
+here = os.path.dirname(os.path.abspath(sys.argv[0]))
 args = list(sys.argv[1:])
 pattern = None
 if "-k" in args:

@@ -1,0 +1,5 @@
+#include "BondedInterface.hpp"
+
+namespace yade {
+YADE_PLUGIN((BondedInterfaceGeom)(BondedInterfacePhys));
+}
