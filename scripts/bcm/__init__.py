@@ -17,4 +17,5 @@ from yade.wrapper import BondedCellMat, BondedInterfaceGeom, BondedInterfacePhys
 
 from . import shapes  # noqa: E402,F401
 from ._native import native  # noqa: E402,F401
+from .neper import TessFormatError, read_tess  # noqa: E402,F401
 from .particle import Interface, Particle, build_cells, build_particle, random_orientation  # noqa: E402,F401

@@ -71,6 +71,11 @@ def hull_points(shape, diameter):
             raise ValueError("shape = %r is invalid: must be one of %s, or a list of points" % (shape, ", ".join(sorted(NAMED))))
         return NAMED[shape](1e-3 if diameter is None else diameter)
     pts = np.array(checks.points("shape", shape, min_count=4))
+    from ._native import native
+    try:  # the same convexity and flatness checks as for user cells
+        native.shared_faces([pts.tolist()], 1e-9 * float(np.ptp(pts, axis=0).max() or 1.0))
+    except ValueError as exc:
+        raise ValueError("shape: the points must be the vertices of a convex body: %s" % str(exc).replace("cell 0", "the hull")) from None
     pts -= pts.mean(axis=0)
     if diameter is not None:
         diameter = checks.positive("diameter", diameter)
