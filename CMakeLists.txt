@@ -100,6 +100,11 @@ add_library(bcm_core STATIC
   pkg/geometry/Tessellation.cpp
   pkg/geometry/YadeShape.cpp
   pkg/geometry/SharedFaces.cpp
+  pkg/law/LocalSolvers.cpp
+  pkg/law/InterfaceLaw.cpp
+  pkg/geometry/ContactPoints.cpp
+  pkg/geometry/MassProperties.cpp
+  pkg/solver/Nlgs.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
@@ -112,7 +117,10 @@ if(NOT YADE_CORE_LIBRARY)
 endif()
 add_library(yade_bcm SHARED
   pkg/yade/BondedCellMat.cpp
-  pkg/yade/BondedInterface.cpp
+  pkg/yade/CellContactGeom.cpp
+  pkg/yade/CellContactPhys.cpp
+  pkg/yade/CellFunctors.cpp
+  pkg/yade/MoreauJeanSolver.cpp
 )
 target_include_directories(yade_bcm PRIVATE ${YADE_INCLUDE_DIRS})
 target_link_libraries(yade_bcm PRIVATE bcm_core ${YADE_CORE_LIBRARY} Boost::python311 Python3::Python)
@@ -142,6 +150,7 @@ if(BCM_BUILD_TESTS)
   add_executable(bcm_unit_tests
     tests/unit/test_validation.cpp
     tests/unit/test_tessellation.cpp
+    tests/unit/test_law.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)

@@ -1,6 +1,7 @@
 // Python bindings of the pure geometry (no YADE types): sequences of 3-sequences in, lists and dicts out.
 #include "GeometryBindings.hpp"
 #include "geometry/Tessellation.hpp"
+#include "geometry/MassProperties.hpp"
 #include "geometry/SharedFaces.hpp"
 #include "geometry/YadeShape.hpp"
 #include <boost/python.hpp>
@@ -137,6 +138,27 @@ namespace python {
 
 	void exportGeometry()
 	{
+		py::def("mass_properties",
+		        +[](const py::object& vertices, const py::object& faces) {
+			        std::vector<std::vector<int>> f;
+			        for (long k = 0; k < py::len(faces); ++k) {
+				        std::vector<int> face;
+				        for (long j = 0; j < py::len(faces[k]); ++j) face.push_back(py::extract<int>(faces[k][j]));
+				        f.push_back(face);
+			        }
+			        const auto mp = geometry::massProperties(toPoints(vertices, "vertices"), f);
+			        py::dict   d;
+			        d["volume"]            = mp.volume;
+			        d["centroid"]          = toTuple(mp.centroid);
+			        d["principal_moments"] = toTuple(mp.principalMoments);
+			        d["orientation"]       = py::make_tuple(mp.orientation.w(), mp.orientation.x(), mp.orientation.y(), mp.orientation.z());
+			        d["local_vertices"]    = toList(mp.localVertices);
+			        return d;
+		        },
+		        (py::arg("vertices"), py::arg("faces")),
+		        "Volume, centroid, principal moments of unit density (ascending), orientation (w, x, y, z: principal "
+		        "frame to world) and vertices in the principal frame of a convex cell with faces counter-clockwise seen "
+		        "from outside. Deterministic to the last bit.");
 		py::def("yade_stable_vertices",
 		        +[](const py::object& points) { return toList(geometry::yadeStableVertices(toPoints(points, "points"))); },
 		        py::arg("points"),

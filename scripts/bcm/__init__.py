@@ -13,9 +13,10 @@ if not hasattr(_wrapper, "BondedCellMat"):
 
 __version__ = "0.1.0"
 
-from yade.wrapper import BondedCellMat, BondedInterfaceGeom, BondedInterfacePhys  # noqa: E402,F401
+from yade.wrapper import BondedCellMat, BondedInterfaceGeom, BondedInterfacePhys, MoreauJeanSolver  # noqa: E402,F401
 
 from . import shapes  # noqa: E402,F401
 from ._native import native  # noqa: E402,F401
 from .neper import TessFormatError, read_tess  # noqa: E402,F401
 from .particle import Interface, Particle, build_cells, build_particle, random_orientation  # noqa: E402,F401
+from . import scene  # noqa: E402,F401

@@ -112,18 +112,33 @@ def _cell_color(k):
     return Vector3(0.55 + 0.45 * math.cos(2 * math.pi * h), 0.55 + 0.45 * math.cos(2 * math.pi * (h + 1 / 3)), 0.55 + 0.45 * math.cos(2 * math.pi * (h + 2 / 3)))
 
 
-def _cell_body(vertices, material, color):
-    """A Polyhedra body with mass, inertia, position and orientation from YADE's own routines."""
+def _cell_body(vertices, faces, material, color):
+    """A Polyhedra body of the cell. Mass, inertia, centroid and principal axes come from our own
+    deterministic routine (YADE's Polyhedra::Initialize agrees to round-off but its last bits vary
+    from run to run); the shape is handed to YADE already in its principal frame, so that YADE's
+    initialisation keeps it, and its vertices are then set to the exact same values."""
     kept = native.yade_stable_vertices(vertices)
+    mp = native.mass_properties(vertices, faces)
+    index = {tuple(p): k for k, p in enumerate(vertices)}
+    local = [mp["local_vertices"][index[tuple(p)]] for p in kept]
     b = Body()
     b.aspherical = True
-    b.shape = Polyhedra(v=[Vector3(*p) for p in kept])
+    b.shape = Polyhedra(v=[Vector3(*p) for p in local])
+    b.shape.GetVolume()  # YADE's initialisation: hull, facets for display; reorders the vertices
+    if b.shape.GetOri().angularDistance(Quaternion(1, 0, 0, 0)) < 1e-9:
+        exact = np.array(local)
+        b.shape.v = [Vector3(*exact[np.argmin(np.linalg.norm(exact - np.array(list(v)), axis=1))]) for v in b.shape.v]
+        b.state.mass = material.density * mp["volume"]
+        b.state.inertia = Vector3(*mp["principal_moments"]) * material.density
+        b.state.ori = Quaternion(*mp["orientation"])
+        b.state.pos = Vector3(*mp["centroid"])
+    else:  # YADE chose other principal axes (huge cells): keep YADE's own, consistent values
+        b.state.mass = material.density * b.shape.GetVolume()
+        b.state.inertia = b.shape.GetInertia() * material.density
+        b.state.ori = Quaternion(*mp["orientation"]) * b.shape.GetOri()
+        b.state.pos = Vector3(*mp["centroid"]) + Quaternion(*mp["orientation"]) * b.shape.GetCentroid()
     b.shape.color = color
     b.mat = material
-    b.state.mass = material.density * b.shape.GetVolume()
-    b.state.inertia = b.shape.GetInertia() * material.density
-    b.state.ori = b.shape.GetOri()
-    b.state.pos = b.shape.GetCentroid()
     return b, len(vertices) - len(kept)
 
 
@@ -143,7 +158,7 @@ def _populate_scene(tess, to_world, material):
     """Creates one body per cell and one interaction per interface; returns ids, Interface list, stats."""
     bodies, dropped = [], 0
     for k, cell in enumerate(tess["cells"]):
-        b, lost = _cell_body(to_world(np.array(cell["vertices"])).tolist(), material, _cell_color(k))
+        b, lost = _cell_body(to_world(np.array(cell["vertices"])).tolist(), cell["faces"], material, _cell_color(k))
         bodies.append(b)
         dropped += lost
     ids = O.bodies.append(bodies)

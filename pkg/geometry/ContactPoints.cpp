@@ -1,0 +1,100 @@
+#include "ContactPoints.hpp"
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace bcm {
+namespace geometry {
+
+	Vec3 someTangent(const Vec3& normal)
+	{
+		const Vec3 n = normal.normalized();
+		// the coordinate axis least aligned with n, made orthogonal to it
+		int k = 0;
+		if (std::abs(n[1]) < std::abs(n[k])) k = 1;
+		if (std::abs(n[2]) < std::abs(n[k])) k = 2;
+		Vec3 t  = Vec3::Zero();
+		t[k]    = 1;
+		return (t - n * n.dot(t)).normalized();
+	}
+
+	WeightedPoints interfacePoints(const std::vector<Vec3>& polygon, const Vec3& normal, int n)
+	{
+		if (n < 3) throw std::invalid_argument("an interface needs at least 3 points to resist relative rotation, got " + std::to_string(n));
+		if (polygon.size() < 3) throw std::invalid_argument("an interface polygon needs at least 3 vertices");
+		const Vec3   c    = polygonCentroid(polygon);
+		const double area = polygonAreaVector(polygon).norm();
+		const Vec3   e1   = someTangent(normal), e2 = normal.normalized().cross(e1);
+		// second moment of area about the centroid, in (e1, e2): sum over the fan triangles from c
+		Eigen::Matrix2d J = Eigen::Matrix2d::Zero();
+		for (size_t k = 0; k < polygon.size(); ++k) {
+			const Vec3            a = polygon[k] - c, b = polygon[(k + 1) % polygon.size()] - c;
+			const Eigen::Vector2d p(a.dot(e1), a.dot(e2)), q(b.dot(e1), b.dot(e2));
+			const double          t = 0.5 * std::abs(p[0] * q[1] - p[1] * q[0]);
+			// ∫ x xᵀ over the triangle (0, p, q) = t/6 (p pᵀ + q qᵀ + (p qᵀ + q pᵀ)/2)
+			J += t / 6 * (p * p.transpose() + q * q.transpose() + 0.5 * (p * q.transpose() + q * p.transpose()));
+		}
+		// equal weights w = s/n on the ellipse c + A u, u at equal angles: Σ w A u uᵀ Aᵀ = (s/2) A Aᵀ = J
+		Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(J);
+		const Eigen::Vector2d                          ev = eig.eigenvalues().cwiseMax(0);
+		const Eigen::Matrix2d                          Q  = eig.eigenvectors();
+		const Eigen::Vector2d major = Q.col(1), minor = Q.col(0);
+		const double          amaj = std::sqrt(2 * ev[1] / area), amin = std::sqrt(2 * ev[0] / area);
+		WeightedPoints        out;
+		for (int k = 0; k < n; ++k) {
+			const double          th = 2 * M_PI * k / n;
+			const Eigen::Vector2d x  = amaj * std::cos(th) * major + amin * std::sin(th) * minor;
+			out.points.push_back(c + x[0] * e1 + x[1] * e2);
+			out.weights.push_back(area / n);
+		}
+		return out;
+	}
+
+	std::vector<int> planeContactVertices(
+	        const std::vector<double>& distances, const std::vector<Vec3>& vertices, const Vec3& normal, double alert, int maxPoints, const std::vector<int>& previous)
+	{
+		std::vector<int> near;
+		if (distances.empty()) return near;
+		const double dmin = *std::min_element(distances.begin(), distances.end());
+		for (size_t i = 0; i < distances.size(); ++i)
+			if (distances[i] <= alert && distances[i] <= dmin + alert) near.push_back(int(i));
+		// ties broken by position, not by index: the vertex order of a YADE shape is not reproducible
+		std::sort(near.begin(), near.end(), [&](int a, int b) {
+			if (distances[a] != distances[b]) return distances[a] < distances[b];
+			return std::lexicographical_compare(vertices[a].data(), vertices[a].data() + 3, vertices[b].data(), vertices[b].data() + 3);
+		});
+		if (maxPoints <= 0 || int(near.size()) <= maxPoints) return near;
+		std::vector<int> kept;
+		for (int i : previous)
+			if (std::find(near.begin(), near.end(), i) != near.end() && int(kept.size()) < maxPoints) kept.push_back(i);
+		if (int(kept.size()) == maxPoints) return kept;
+		if (kept.empty()) kept.push_back(near[0]);
+		// keep the closest, then greedily the vertex farthest (in the plane) from those kept, then the one
+		// adding the largest triangle area
+		auto inPlane = [&](int i) { return Vec3(vertices[i] - normal * normal.dot(vertices[i])); };
+		while (int(kept.size()) < maxPoints) {
+			int    best = -1;
+			double bestScore = -1;
+			for (int i : near) {
+				if (std::find(kept.begin(), kept.end(), i) != kept.end()) continue;
+				double score;
+				if (kept.size() == 1) score = (inPlane(i) - inPlane(kept[0])).norm();
+				else {
+					score = 0;
+					for (size_t a = 0; a + 1 < kept.size(); ++a)
+						score = std::max(score, (inPlane(kept[a]) - inPlane(i)).cross(inPlane(kept[a + 1]) - inPlane(i)).norm());
+				}
+				if (score > bestScore) {
+					bestScore = score;
+					best      = i;
+				}
+			}
+			if (best < 0) break;
+			kept.push_back(best);
+		}
+		return kept;
+	}
+
+} // namespace geometry
+} // namespace bcm

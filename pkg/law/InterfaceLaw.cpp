@@ -1,0 +1,43 @@
+#include "InterfaceLaw.hpp"
+#include <cmath>
+
+namespace bcm {
+namespace law {
+
+	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap)
+	{
+		constexpr double strictly = 1 - 1e-12;
+		if (r[0] > -tensionCap * strictly) q.opening = 0;
+		else q.opening = std::max(0., q.opening + h * uPlus[0]);
+		if (r.tail<2>().norm() < shearCap * strictly) q.slip.setZero();
+		else q.slip += h * uPlus.tail<2>();
+	}
+
+	Work interfaceWork(const std::vector<CohesivePoint>& points, const InterfaceParameters& p)
+	{
+		double area = 0, n = 0, t = 0;
+		for (const CohesivePoint& q : points) {
+			area += q.area;
+			n += q.area * q.opening;
+			t += q.area * q.slip.norm();
+		}
+		if (!(area > 0)) return Work { 0, 0 };
+		return Work { p.Cn * n / area, p.Ct * t / area };
+	}
+
+	Failure failureMode(const Work& w, const InterfaceParameters& p)
+	{
+		if (w.Gn >= p.Gfn) return Failure::Normal;
+		if (w.Gt >= p.Gft) return Failure::Tangential;
+		return Failure::None;
+	}
+
+	double storedEnergy(const std::vector<CohesivePoint>& points, const InterfaceParameters& p)
+	{
+		double e = 0;
+		for (const CohesivePoint& q : points) e += q.area * (p.Cn * q.opening + p.Ct * q.slip.norm());
+		return e;
+	}
+
+} // namespace law
+} // namespace bcm

@@ -1,0 +1,60 @@
+// The bonded-cell interface law around the local solves (MODEL.md §2, NSCD.md §3): what each point
+// of an intact interface contributes to the local problem, how its opening and slip accumulate, the
+// interface's work per unit area, failure, and the energy it stores.  Pure functions.
+#pragma once
+#include "LocalSolvers.hpp"
+#include <vector>
+
+namespace bcm {
+namespace law {
+
+	struct InterfaceParameters {
+		double Cn, Ct;   // strengths [Pa]
+		double Gfn, Gft; // fracture energies [J/m²]
+	};
+
+	// State of one material point of an intact interface.
+	struct CohesivePoint {
+		double area    = 0; // its share s_α of the interface area [m²]
+		double opening = 0; // Δ_n >= 0 [m]
+		Vec2   slip    = Vec2::Zero(); // Δ_t [m], in the interface's tangent basis
+	};
+
+	// Impulse caps of a point over a step h: C·s_α·h.
+	inline double tensionCap(const InterfaceParameters& p, const CohesivePoint& q, double h) { return p.Cn * q.area * h; }
+	inline double shearCap(const InterfaceParameters& p, const CohesivePoint& q, double h) { return p.Ct * q.area * h; }
+
+	// Shift of the local problem of an intact point: its law is written on Δ⁺/h = Δ/h + u⁺.
+	inline Vec3 cohesiveShift(const CohesivePoint& q, double h) { return Vec3(q.opening / h, q.slip[0] / h, q.slip[1] / h); }
+
+	// After the solve: Δ_n ← max(0, Δ_n + h u_n), Δ_t ← Δ_t + h u_t.  An impulse strictly inside the
+	// caps means the point is stuck, so Δ stays exactly what it was closed to (0): this removes the
+	// round-off that would otherwise look like a tiny opening.
+	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap);
+
+	// Work per unit area of an interface (eqs. 2–3): G_n = Σ s_α C_n Δ_nα / s, G_t = Σ s_α C_t |Δ_tα| / s.
+	struct Work {
+		double Gn, Gt;
+	};
+	Work interfaceWork(const std::vector<CohesivePoint>& points, const InterfaceParameters& p);
+
+	enum class Failure { None, Normal, Tangential };
+	// The whole interface fails when G_n >= G_fn or G_t >= G_ft (eqs. 4–5); Normal wins a tie.
+	Failure failureMode(const Work& w, const InterfaceParameters& p);
+
+	// Energy stored in the interface (recoverable until failure): Σ s_α (C_n Δ_nα + C_t |Δ_tα|) [J].
+	double storedEnergy(const std::vector<CohesivePoint>& points, const InterfaceParameters& p);
+
+	// Whether a point is at its threshold (open or slipping).
+	inline bool atThreshold(const CohesivePoint& q) { return q.opening > 0 || q.slip.squaredNorm() > 0; }
+
+	// Shift of the local problem of a cohesionless point: gap g >= 0 at the start of the step (the point
+	// pushes only if the gap would close within h), Moreau's weighted velocity with restitution e_n, e_t
+	// (u⁺ + e u⁻ replaces (1+e) ū, so the law keeps its form): c = b + shift.
+	inline Vec3 contactShift(double gap, const Vec3& uMinus, double en, double et, double h)
+	{
+		return Vec3(en * std::min(uMinus[0], 0.) + (1 + en) * std::max(gap, 0.) / h, et * uMinus[1], et * uMinus[2]);
+	}
+
+} // namespace law
+} // namespace bcm

@@ -1,0 +1,164 @@
+#include "LocalSolvers.hpp"
+#include <algorithm>
+#include <cmath>
+
+namespace bcm {
+namespace law {
+
+	Vec2 minimizeInDisk(const Mat2& S, const Vec2& d, double radius)
+	{
+		if (!(radius > 0)) return Vec2::Zero();
+		const Vec2 inside = -S.ldlt().solve(d);
+		if (inside.squaredNorm() <= radius * radius) return inside;
+		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
+		Eigen::SelfAdjointEigenSolver<Mat2> eig(S);
+		const Vec2                          s = eig.eigenvalues();
+		const Vec2                          e = eig.eigenvectors().transpose() * d;
+		double                              lambda = 0;
+		for (int it = 0; it < 100; ++it) {
+			const double a = e[0] / (s[0] + lambda), b = e[1] / (s[1] + lambda);
+			const double norm = std::sqrt(a * a + b * b);
+			// φ(λ) = 1/|x| - 1/radius is concave and increasing: Newton from λ = 0 converges monotonically
+			const double phi  = 1 / norm - 1 / radius;
+			const double dphi = (a * a / (s[0] + lambda) + b * b / (s[1] + lambda)) / (norm * norm * norm);
+			const double step = phi / dphi;
+			lambda -= step;
+			if (std::abs(step) <= 1e-15 * (lambda + s.maxCoeff())) break;
+		}
+		Vec2 x = -eig.eigenvectors() * Vec2(e[0] / (s[0] + lambda), e[1] / (s[1] + lambda));
+		return x * (radius / x.norm()); // on the circle exactly
+	}
+
+	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap)
+	{
+		const double Wnn = W(0, 0);
+		const Vec2   Wtn = W.block<2, 1>(1, 0);
+		const Mat2   Wtt = W.block<2, 2>(1, 1);
+		// normal unconstrained: eliminate r_n through its stationarity condition (Schur complement)
+		const Mat2 S  = Wtt - Wtn * Wtn.transpose() / Wnn;
+		const Vec2 d  = c.tail<2>() - Wtn * (c[0] / Wnn);
+		Vec2       rt = minimizeInDisk(S, d, shearCap);
+		double     rn = -(c[0] + Wtn.dot(rt)) / Wnn;
+		if (rn < -tensionCap) { // the tension cap binds (convexity: then it binds at the optimum)
+			rn = -tensionCap;
+			rt = minimizeInDisk(Wtt, c.tail<2>() + Wtn * rn, shearCap);
+		}
+		return Vec3(rn, rt[0], rt[1]);
+	}
+
+	namespace {
+		struct Slide {
+			double rn;
+			Vec2   dir;  // unit sliding direction t̂ (r_t = -mu rn t̂)
+			double f;    // t̂⊥ · u_t: zero when u_t is parallel to t̂
+			double along; // t̂ · u_t: positive for a valid sliding solution
+			bool   ok;   // positive denominator (rn > 0)
+		};
+
+		Slide evalSlide(const Mat3& W, const Vec3& c, double mu, double phi)
+		{
+			Slide        s;
+			s.dir            = Vec2(std::cos(phi), std::sin(phi));
+			const double den = W(0, 0) - mu * W.block<1, 2>(0, 1).dot(s.dir);
+			s.ok             = den > 0;
+			s.rn             = s.ok ? -c[0] / den : 0;
+			const Vec3 r(s.rn, -mu * s.rn * s.dir[0], -mu * s.rn * s.dir[1]);
+			const Vec2 ut = (W * r + c).tail<2>();
+			s.f           = -s.dir[1] * ut[0] + s.dir[0] * ut[1];
+			s.along       = s.dir.dot(ut);
+			return s;
+		}
+
+		Vec3 slideImpulse(const Slide& s, double mu) { return Vec3(s.rn, -mu * s.rn * s.dir[0], -mu * s.rn * s.dir[1]); }
+
+		// Bisection on the sliding direction between angles a and b where f changes sign.
+		bool bisect(const Mat3& W, const Vec3& c, double mu, double a, double b, Slide& out)
+		{
+			Slide sa = evalSlide(W, c, mu, a);
+			for (int it = 0; it < 80; ++it) {
+				const double m  = 0.5 * (a + b);
+				const Slide  sm = evalSlide(W, c, mu, m);
+				if ((sm.f > 0) == (sa.f > 0)) {
+					a  = m;
+					sa = sm;
+				} else b = m;
+			}
+			out = evalSlide(W, c, mu, 0.5 * (a + b));
+			return out.ok && out.rn > 0 && out.along > 0;
+		}
+	}
+
+	Vec3 solveSignoriniCoulomb(const Mat3& W, const Mat3& Winv, const Vec3& c, double mu, const Vec3& previous)
+	{
+		if (c[0] >= 0) return Vec3::Zero(); // separating even without this impulse
+		const Vec3 stick = -Winv * c;
+		if (stick[0] > 0 && stick.tail<2>().norm() <= mu * stick[0]) return stick;
+		const Vec2 Wtn = W.block<2, 1>(1, 0);
+		if (mu == 0) return Vec3(-c[0] / W(0, 0), 0, 0);
+		// Sliding: find t̂ with u_t ∥ t̂.  Start from the previous sliding direction, else from the
+		// tangential velocity of the frictionless impulse (exact when W's tangential block is isotropic).
+		Vec2 start = (W.block<2, 1>(1, 0) * (-c[0] / W(0, 0)) + c.tail<2>());
+		if (previous.tail<2>().squaredNorm() > 0) start = -previous.tail<2>();
+		double       phi   = std::atan2(start[1], start[0]);
+		const double scale = W.norm() * std::abs(c[0] / W(0, 0)) + c.norm();
+		for (int it = 0; it < 30; ++it) {
+			const Slide s = evalSlide(W, c, mu, phi);
+			if (!s.ok) break;
+			if (std::abs(s.f) <= 1e-14 * scale) {
+				if (s.rn > 0 && s.along > 0) return slideImpulse(s, mu);
+				break;
+			}
+			const double h  = 1e-7;
+			const double df = (evalSlide(W, c, mu, phi + h).f - evalSlide(W, c, mu, phi - h).f) / (2 * h);
+			if (!(std::abs(df) > 0)) break;
+			phi -= std::max(-0.5, std::min(0.5, s.f / df));
+		}
+		// Fallback: bracket every sign change of f around the circle, keep the valid root nearest the start.
+		const int    n    = 72;
+		const double phi0 = std::atan2(start[1], start[0]);
+		Slide        best;
+		double       bestDistance = 1e300;
+		bool         found        = false;
+		Slide        prev         = evalSlide(W, c, mu, phi0);
+		for (int k = 1; k <= n; ++k) {
+			const double a = phi0 + 2 * M_PI * (k - 1) / n, b = phi0 + 2 * M_PI * k / n;
+			const Slide  cur = evalSlide(W, c, mu, b);
+			if (prev.ok && cur.ok && (prev.f > 0) != (cur.f > 0)) {
+				Slide root;
+				if (bisect(W, c, mu, a, b, root)) {
+					const double dist = std::min(b - phi0, 2 * M_PI - (b - phi0));
+					if (dist < bestDistance) {
+						best         = root;
+						bestDistance = dist;
+						found        = true;
+					}
+				}
+			}
+			prev = cur;
+		}
+		if (found) return slideImpulse(best, mu);
+		return Vec3(-c[0] / W(0, 0), 0, 0); // no consistent sliding state (degenerate W): frictionless
+	}
+
+	double signoriniCoulombResidual(const Vec3& r, const Vec3& u, double mu)
+	{
+		const double scale = r.norm() + u.norm() + 1e-300;
+		double       res   = std::max(0., -r[0]) + std::max(0., -u[0]) + std::abs(r[0] * u[0]) / scale;
+		const double rt = r.tail<2>().norm(), ut = u.tail<2>().norm();
+		res += std::max(0., rt - mu * r[0]);
+		if (ut > 1e-12 * scale) res += (r.tail<2>() + mu * r[0] * u.tail<2>() / ut).norm();
+		return res / scale;
+	}
+
+	double cohesiveResidual(const Vec3& r, const Vec3& u, double tensionCap, double shearCap)
+	{
+		const double scale = r.norm() + u.norm() + tensionCap + shearCap + 1e-300;
+		double       res   = std::max(0., -(r[0] + tensionCap)) + std::max(0., -u[0]) + std::abs((r[0] + tensionCap) * u[0]) / scale;
+		const double rt = r.tail<2>().norm(), ut = u.tail<2>().norm();
+		res += std::max(0., rt - shearCap);
+		if (ut > 1e-12 * scale) res += (r.tail<2>() + shearCap * u.tail<2>() / ut).norm();
+		return res / scale;
+	}
+
+} // namespace law
+} // namespace bcm

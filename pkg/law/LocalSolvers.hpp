@@ -1,0 +1,42 @@
+// Exact solution of the local problem of one contact point, in its frame (n, t1, t2):
+//     u = W r + c,
+// W the point's 3×3 Delassus block (symmetric positive definite), c the part of u that does not depend
+// on this point's impulse r (other impulses, free velocity, and the law's shifts: gap/h, opening/h,
+// restitution).  Pure functions: no scene, no state.
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Dense>
+
+namespace bcm {
+namespace law {
+
+	using Vec2 = Eigen::Matrix<double, 2, 1>;
+	using Vec3 = Eigen::Matrix<double, 3, 1>;
+	using Mat2 = Eigen::Matrix<double, 2, 2>;
+	using Mat3 = Eigen::Matrix<double, 3, 3>;
+
+	// argmin ½ xᵀ S x + dᵀ x over the disk |x| <= radius (S symmetric positive definite): the exact
+	// trust-region step, by Newton on the secular equation 1/|x(λ)| = 1/radius.
+	Vec2 minimizeInDisk(const Mat2& S, const Vec2& d, double radius);
+
+	// Intact interface point (rigid-plastic cohesive law, MODEL.md eqs. 6–7):
+	//   u_n >= 0, r_n + tensionCap >= 0, (r_n + tensionCap)·u_n = 0     (shifted Signorini)
+	//   |r_t| <= shearCap;  u_t != 0  =>  r_t = -shearCap·u_t/|u_t|      (Tresca)
+	// with u_n = opening rate including Δ_n/h, u_t likewise with Δ_t/h (folded into c).  This is the
+	// minimisation of ½ rᵀWr + cᵀr over [-tensionCap, ∞) × disk(shearCap), solved exactly, W's
+	// off-diagonal terms included.
+	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap);
+
+	// Cohesionless point (failed interface, contact, plane): Signorini–Coulomb,
+	//   r_n >= 0, u_n >= 0, r_n·u_n = 0;  |r_t| <= mu·r_n;  u_t != 0  =>  r_t = -mu·r_n·u_t/|u_t|.
+	// Solved exactly: separation, sticking (r = -W⁻¹c), or sliding (a 1-D equation for the sliding
+	// direction, Newton from `previous`'s direction, with a bracketing fallback).  Winv = W⁻¹.
+	Vec3 solveSignoriniCoulomb(const Mat3& W, const Mat3& Winv, const Vec3& c, double mu, const Vec3& previous);
+
+	// Residual of the Signorini–Coulomb conditions at (r, u = W r + c), scaled by |W|·|r| + |c|: 0 at the
+	// solution.  For tests and diagnostics.
+	double signoriniCoulombResidual(const Vec3& r, const Vec3& u, double mu);
+	double cohesiveResidual(const Vec3& r, const Vec3& u, double tensionCap, double shearCap);
+
+} // namespace law
+} // namespace bcm

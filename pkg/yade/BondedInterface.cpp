@@ -1,5 +1,0 @@
-#include "BondedInterface.hpp"
-
-namespace yade {
-YADE_PLUGIN((BondedInterfaceGeom)(BondedInterfacePhys));
-}

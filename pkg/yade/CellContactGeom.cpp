@@ -1,0 +1,5 @@
+#include "CellContactGeom.hpp"
+
+namespace yade {
+YADE_PLUGIN((CellContactGeom)(BondedInterfaceGeom)(CellPlaneGeom));
+}

@@ -1,0 +1,61 @@
+// Physics of the solver's interactions: the law's parameters and per-point state (warm-start impulses,
+// interface openings and slips).
+#pragma once
+#include <core/IPhys.hpp>
+#include <vector>
+
+namespace yade {
+
+class CellContactPhys : public IPhys {
+public:
+	virtual ~CellContactPhys() {};
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(CellContactPhys, IPhys,
+		"Signorini–Coulomb contact (no cohesion) between a cell and another cell or a plane, for :yref:`MoreauJeanSolver`.",
+		((Real, mu, 0, , "Coulomb friction coefficient [-]."))
+		((Real, en, 0, , "Normal restitution coefficient (Moreau's weighted velocity) [-]."))
+		((Real, et, 0, , "Tangential restitution coefficient [-]."))
+		((std::vector<Vector3r>, impulses, , Attr::readonly, "Last step's impulse of each point, in its frame (normal, tangent, normal×tangent) [N·s]."))
+		((std::vector<int>, impulseKeys, , Attr::readonly, "Point keys of :yref:`impulses<CellContactPhys.impulses>` (see :yref:`CellContactGeom.keys`)."))
+		,
+		/* ctor */ createIndex();
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(CellContactPhys, IPhys);
+};
+REGISTER_SERIALIZABLE(CellContactPhys);
+
+class BondedInterfacePhys : public CellContactPhys {
+public:
+	virtual ~BondedInterfacePhys() {};
+	enum State { INTACT = 0, AT_THRESHOLD = 1, FAILED = 2 };
+	int state() const;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(BondedInterfacePhys, CellContactPhys,
+		"Parameters and state of a cohesive interface of a bonded-cell particle (MODEL.md §2). Thresholds are "
+		"stresses; each contact point carries at most Cn·s_α in tension and Ct·s_α in shear, opens or slips at "
+		"that threshold, and the whole interface fails once its work per unit area reaches Gfn or Gft; it then "
+		"acts as a Signorini–Coulomb contact with friction mu (inherited attributes).",
+		((Real, Cn, 0, , "Tensile strength C_n [Pa]."))
+		((Real, Ct, 0, , "Shear strength C_t [Pa]."))
+		((Real, Gfn, 0, , "Normal fracture energy G_fn [J/m²]."))
+		((Real, Gft, 0, , "Tangential fracture energy G_ft [J/m²]."))
+		((bool, failed, false, Attr::readonly, "Whether the interface has failed (it is then a frictional contact)."))
+		((int, failureMode, 0, Attr::readonly, "0: intact; 1: failed in the normal mode (G_n >= G_fn); 2: tangential."))
+		((long, failureIter, -1, Attr::readonly, "Step at which the interface failed (-1: intact)."))
+		((Real, fractureEnergy, 0, Attr::readonly, "Energy stored in the interface when it failed, consumed by fracture [J]."))
+		((std::vector<Real>, openings, , Attr::readonly, "Normal opening Δ_n of each point [m]."))
+		((std::vector<Vector2r>, slips, , Attr::readonly, "Tangential slip Δ_t of each point, in (tangent, normal×tangent) [m]."))
+		((Real, Gn, 0, Attr::readonly, "Normal work per unit area G_n = Σ s_α C_n Δ_nα / s [J/m²]."))
+		((Real, Gt, 0, Attr::readonly, "Tangential work per unit area G_t = Σ s_α C_t |Δ_tα| / s [J/m²]."))
+		,
+		/* ctor */ createIndex();
+		,
+		/* py */ .add_property("state", &BondedInterfacePhys::state, "0: intact (closed, stuck), 1: at threshold (open or slipping), 2: failed.")
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(BondedInterfacePhys, CellContactPhys);
+};
+REGISTER_SERIALIZABLE(BondedInterfacePhys);
+
+} // namespace yade

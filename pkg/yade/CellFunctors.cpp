@@ -1,0 +1,127 @@
+#include "CellFunctors.hpp"
+#include "geometry/ContactPoints.hpp"
+#include <core/Scene.hpp>
+#include <limits>
+#include <stdexcept>
+
+namespace yade {
+
+YADE_PLUGIN((Bo1_Polyhedra_SweptAabb)(Ig2_Polyhedra_Polyhedra_CellContactGeom)(Ig2_Polyhedra_Wall_CellPlaneGeom)(Ip2_BondedCellMat_BondedCellMat_CellContactPhys)(
+        Law2_CellContactGeom_CellContactPhys_MoreauJean));
+
+void Bo1_Polyhedra_SweptAabb::go(const shared_ptr<Shape>& shape, shared_ptr<Bound>& bound, const Se3r& se3, const Body* body)
+{
+	auto& p = static_cast<Polyhedra&>(*shape);
+	if (!p.IsInitialized()) p.Initialize();
+	if (!bound) bound = shared_ptr<Bound>(new Aabb);
+	auto&    box = static_cast<Aabb&>(*bound);
+	Vector3r lo  = Vector3r::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
+	Real     reach = 0;
+	for (const Vector3r& v : p.v) {
+		const Vector3r r = se3.orientation * v;
+		lo               = lo.cwiseMin(r);
+		hi               = hi.cwiseMax(r);
+		reach            = std::max(reach, r.norm());
+	}
+	const State& st     = *body->state;
+	const Real   travel = margin + sweptSteps * scene->dt * (st.vel.norm() + st.angVel.norm() * reach);
+	box.min             = se3.position + lo - Vector3r::Constant(travel);
+	box.max             = se3.position + hi + Vector3r::Constant(travel);
+}
+
+bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
+        const shared_ptr<Shape>&, const shared_ptr<Shape>&, const State& st1, const State& st2, const Vector3r&, const bool&, const shared_ptr<Interaction>& I)
+{
+	auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get());
+	if (!g) return false; // cells without an interface: contact detection between fragments is not part of this functor yet
+	if (g->local1.empty()) {
+		if (pointsPerInterface < 3)
+			throw std::invalid_argument("Ig2_Polyhedra_Polyhedra_CellContactGeom.pointsPerInterface = " + std::to_string(pointsPerInterface) + " is invalid: must be >= 3");
+		const auto pts = bcm::geometry::interfacePoints(g->polygon1, g->normal1, pointsPerInterface);
+		g->tangent1    = bcm::geometry::someTangent(g->normal1);
+		g->weights.clear();
+		g->keys.clear();
+		for (size_t k = 0; k < pts.points.size(); ++k) {
+			const Vector3r world = st1.pos + st1.ori * pts.points[k];
+			g->local1.push_back(pts.points[k]);
+			g->local2.push_back(st2.ori.conjugate() * (world - st2.pos));
+			g->weights.push_back(pts.weights[k]);
+			g->keys.push_back(int(k));
+		}
+	}
+	g->normal  = (st1.ori * g->normal1).normalized();
+	g->tangent = (st1.ori * g->tangent1).normalized();
+	g->points1.resize(g->local1.size());
+	g->points2.resize(g->local2.size());
+	for (size_t k = 0; k < g->local1.size(); ++k) {
+		g->points1[k] = st1.pos + st1.ori * g->local1[k];
+		g->points2[k] = st2.pos + st2.ori * g->local2[k];
+	}
+	return true;
+}
+
+bool Ig2_Polyhedra_Wall_CellPlaneGeom::go(
+        const shared_ptr<Shape>& s1, const shared_ptr<Shape>& s2, const State& st1, const State& st2, const Vector3r&, const bool& force, const shared_ptr<Interaction>& I)
+{
+	const auto& cell = static_cast<const Polyhedra&>(*s1);
+	const auto& wall = static_cast<const Wall&>(*s2);
+	const int   axis = wall.axis;
+	const Real  side = wall.sense != 0 ? Real(wall.sense) : (st1.pos[axis] >= st2.pos[axis] ? 1. : -1.);
+	std::vector<Vector3r> x(cell.v.size());
+	std::vector<Real>     d(cell.v.size());
+	Real                  fastest = 0;
+	for (size_t i = 0; i < cell.v.size(); ++i) {
+		const Vector3r r = st1.ori * cell.v[i];
+		x[i]             = st1.pos + r;
+		d[i]             = side * (x[i][axis] - st2.pos[axis]);
+		fastest          = std::max(fastest, (st1.vel + st1.angVel.cross(r) - st2.vel).norm());
+	}
+	// a floor of 1e-8 of the cell's size keeps every vertex of a resting face despite round-off
+	Real size = 0;
+	for (const Vector3r& v : cell.v) size = std::max(size, v.norm());
+	const Real alert = std::max(alertDistance > 0 ? alertDistance : alertSteps * scene->dt * fastest, 1e-8 * size);
+	Vector3r   n     = Vector3r::Zero();
+	n[axis]          = -side; // from the cell towards the wall
+	shared_ptr<CellPlaneGeom> g = YADE_PTR_DYN_CAST<CellPlaneGeom>(I->geom);
+	const std::vector<int>    chosen = bcm::geometry::planeContactVertices(d, x, n, std::max(alert, Real(0)), maxPoints, g ? g->keys : std::vector<int>());
+	if (chosen.empty() && !force) return false;
+	if (!g) {
+		g       = shared_ptr<CellPlaneGeom>(new CellPlaneGeom);
+		I->geom = g;
+	}
+	g->normal  = n;
+	g->tangent = bcm::geometry::someTangent(n);
+	g->points1.clear();
+	g->points2.clear();
+	g->weights.clear();
+	g->keys.clear();
+	for (int i : chosen) {
+		Vector3r onPlane = x[i];
+		onPlane[axis]    = st2.pos[axis];
+		g->points1.push_back(x[i]);
+		g->points2.push_back(onPlane);
+		g->weights.push_back(1);
+		g->keys.push_back(i);
+	}
+	return true;
+}
+
+void Ip2_BondedCellMat_BondedCellMat_CellContactPhys::go(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I)
+{
+	if (I->phys) return;
+	const auto& a = static_cast<const BondedCellMat&>(*m1);
+	const auto& b = static_cast<const BondedCellMat&>(*m2);
+	auto        p = shared_ptr<CellContactPhys>(new CellContactPhys);
+	if (dynamic_cast<CellPlaneGeom*>(I->geom.get())) {
+		p->mu = b.mu;
+		p->en = b.en;
+		p->et = b.et;
+	} else {
+		p->mu = std::min(a.mu, b.mu);
+		p->en = std::min(a.en, b.en);
+		p->et = std::min(a.et, b.et);
+	}
+	I->phys = p;
+}
+
+} // namespace yade

@@ -1,0 +1,377 @@
+#include "MoreauJeanSolver.hpp"
+#include "CellContactGeom.hpp"
+#include "CellContactPhys.hpp"
+#include "common/Validation.hpp"
+#include "law/InterfaceLaw.hpp"
+#include "solver/Nlgs.hpp"
+#include <core/Body.hpp>
+#include <core/BodyContainer.hpp>
+#include <core/Interaction.hpp>
+#include <core/InteractionContainer.hpp>
+#include <core/Scene.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace yade {
+
+YADE_PLUGIN((MoreauJeanSolver));
+
+using bcm::solver::BodyDofs;
+using bcm::solver::Point;
+
+struct MoreauJeanSolver::StepEnergy {
+	Real kinetic = 0, gravity = 0, force = 0, stored = 0, fracture = 0, friction = 0, collision = 0, rotation = 0, imposed = 0;
+};
+
+void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
+{
+	using bcm::Range;
+	bcm::requireInRange("MoreauJeanSolver.theta", theta, Range { 0, 1, true, false }, "θ");
+	bcm::requireInRange("MoreauJeanSolver.tolerance", tolerance, Range::positive(), "NLGS tolerance");
+	bcm::requireInRange("MoreauJeanSolver.maxSweeps", maxSweeps, Range { 1, 1e9, false, false }, "largest number of sweeps");
+	bcm::requireInRange("MoreauJeanSolver.relaxation", relaxation, Range { 0, 2, true, true }, "relaxation");
+	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
+		throw std::invalid_argument("MoreauJeanSolver.sweepOrder = '" + sweepOrder + "' is invalid: must be 'forward', 'alternating' or 'random'");
+}
+
+namespace {
+	using bcm::law::Mat3;
+	using bcm::law::Vec3;
+
+	// Per-body data of one step.
+	struct BodyStep {
+		bool     moves = false;  // dynamic, or prescribed velocity
+		bool     dynamic = false;
+		bool     rotationBlocked = false;
+		Real     mass = 0;
+		Mat3     inertia = Mat3::Zero(); // world frame, at the start of the step
+		Vector3r v0, w0;                 // velocities at the start of the step
+		Vector3r vFree, wFree;
+	};
+
+	// Inverse of the world inertia restricted to the free rotation axes (blocked axes: rows/cols 0).
+	Mat3 restrictedInverse(const Mat3& I, unsigned blocked)
+	{
+		int free[3], n = 0;
+		for (int k = 0; k < 3; ++k)
+			if (!(blocked & State::axisDOF(k, true))) free[n++] = k;
+		Mat3 out = Mat3::Zero();
+		if (n == 3) return I.inverse();
+		if (n == 2) {
+			Eigen::Matrix2d s;
+			s << I(free[0], free[0]), I(free[0], free[1]), I(free[1], free[0]), I(free[1], free[1]);
+			const Eigen::Matrix2d inv = s.inverse();
+			for (int a = 0; a < 2; ++a)
+				for (int b = 0; b < 2; ++b) out(free[a], free[b]) = inv(a, b);
+		} else if (n == 1) out(free[0], free[0]) = 1 / I(free[0], free[0]);
+		return out;
+	}
+
+	Real kineticEnergy(const BodyStep& s, const Vector3r& v, const Vector3r& w) { return 0.5 * s.mass * v.squaredNorm() + 0.5 * w.dot(s.inertia * w); }
+
+	Mat3 frameOf(const CellContactGeom& g)
+	{
+		Mat3 f;
+		f.col(0) = g.normal;
+		f.col(1) = g.tangent;
+		f.col(2) = g.normal.cross(g.tangent);
+		return f;
+	}
+
+	// Where an interaction's points sit in the point list.
+	struct Group {
+		Interaction*         I;
+		CellContactGeom*     geom;
+		CellContactPhys*     phys;
+		BondedInterfacePhys* bonded; // non-null while the interface is intact
+		size_t               first, count;
+		std::vector<int>     keys;
+	};
+}
+
+void MoreauJeanSolver::action()
+{
+	const Real h = scene->dt;
+	if (!(h > 0) || !std::isfinite(h)) throw std::invalid_argument("MoreauJeanSolver: O.dt = " + std::to_string(h) + " is invalid: must be a finite number > 0");
+	postLoad(*this);
+	scene->forces.sync();
+	const auto nb = scene->bodies->size();
+
+	// ---------------------------------------------------------------- free velocities
+	std::vector<BodyStep> steps(nb);
+	std::vector<BodyDofs> dofs(nb);
+	StepEnergy            E;
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		if (b->isClump()) throw std::runtime_error("MoreauJeanSolver: clumps are not supported (body " + std::to_string(b->id) + ")");
+		State&    st = *b->state;
+		BodyStep& s  = steps[b->id];
+		BodyDofs& d  = dofs[b->id];
+		s.v0 = st.vel;
+		s.w0 = st.angVel;
+		d.v  = st.vel;
+		d.w  = st.angVel;
+		d.invMass.setZero();
+		d.invInertia.setZero();
+		s.moves   = b->isDynamic() || st.vel.squaredNorm() > 0 || st.angVel.squaredNorm() > 0;
+		s.dynamic = b->isDynamic();
+		if (!s.dynamic) {
+			s.vFree = st.vel;
+			s.wFree = st.angVel;
+			continue;
+		}
+		const Mat3 R = st.ori.toRotationMatrix();
+		s.mass       = st.mass;
+		s.inertia    = R * st.inertia.asDiagonal() * R.transpose();
+		for (int k = 0; k < 3; ++k)
+			if (!(st.blockedDOFs & State::axisDOF(k, false))) d.invMass[k] = 1 / st.mass;
+		s.rotationBlocked = (st.blockedDOFs & State::DOF_RXRYRZ) != 0;
+		d.invInertia      = restrictedInverse(s.inertia, st.blockedDOFs);
+		const Vector3r f  = scene->forces.getForce(b->id), t = scene->forces.getTorque(b->id);
+		const Vector3r gravityImpulse = h * d.invMass.cwiseProduct(st.mass * gravity);
+		const Vector3r forceImpulse   = h * d.invMass.cwiseProduct(f);
+		s.vFree = st.vel + gravityImpulse + forceImpulse;
+		s.wFree = st.angVel + d.invInertia * (h * t);
+		// exact kinetic-energy change of each part of the free step (the mass matrix is diagonal in translation)
+		E.gravity += 0.5 * st.mass * gravityImpulse.dot(st.vel + s.vFree);
+		E.force += 0.5 * st.mass * forceImpulse.dot(st.vel + s.vFree);
+		// rotation: the exact kinetic-energy change (equal to h T·(ω⁻ + ω_free)/2 unless rotations are blocked)
+		E.force += kineticEnergy(s, Vector3r::Zero(), s.wFree) - kineticEnergy(s, Vector3r::Zero(), st.angVel);
+		d.v = s.vFree;
+		d.w = s.wFree;
+	}
+
+	// ---------------------------------------------------------------- contact points
+	std::vector<Point> points;
+	std::vector<Group> groups;
+	std::vector<Vec3>  uFree; // local velocities at the free state, for the impulses' work
+	std::vector<Vec3>  uMinus;
+	auto               bodyState = [&](Body::id_t id) -> const State& { return *(*scene->bodies)[id]->state; };
+	// The container's order depends on the (parallel) collider: sort, so that results are reproducible bit for bit.
+	std::vector<shared_ptr<Interaction>> interactions;
+	for (const auto& I : *scene->interactions)
+		if (I->isReal()) interactions.push_back(I);
+	std::sort(interactions.begin(), interactions.end(), [](const shared_ptr<Interaction>& x, const shared_ptr<Interaction>& y) {
+		return std::make_pair(x->getId1(), x->getId2()) < std::make_pair(y->getId1(), y->getId2());
+	});
+	for (const auto& I : interactions) {
+		auto* geom = dynamic_cast<CellContactGeom*>(I->geom.get());
+		auto* phys = dynamic_cast<CellContactPhys*>(I->phys.get());
+		if (!geom || !phys || geom->points1.empty()) continue;
+		const Body::id_t a = I->getId1(), b = I->getId2();
+		if (!steps[a].dynamic && !steps[b].dynamic) continue;
+		auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
+		if (bonded && bonded->failed) bonded = nullptr;
+		Group grp { I.get(), geom, phys, bonded, points.size(), 0, {} };
+		if (bonded && bonded->openings.size() != geom->points1.size()) {
+			bonded->openings.assign(geom->points1.size(), 0);
+			bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
+		}
+		std::map<int, Vector3r> previous;
+		if (warmStart)
+			for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) previous[phys->impulseKeys[k]] = phys->impulses[k];
+		const Mat3 frame = frameOf(*geom);
+		for (size_t k = 0; k < geom->points1.size(); ++k) {
+			Point p;
+			p.a     = a;
+			p.b     = b;
+			p.ra    = geom->points1[k] - bodyState(a).pos;
+			p.rb    = geom->points2[k] - bodyState(b).pos;
+			p.frame = frame;
+			bcm::solver::computeDelassus(dofs, p);
+			if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
+			const Vec3 uf = bcm::solver::localVelocity(dofs, p);
+			// velocity before the free step, with the same lever arms
+			BodyDofs A0 = dofs[a], B0 = dofs[b];
+			A0.v = steps[a].v0;
+			A0.w = steps[a].w0;
+			B0.v = steps[b].v0;
+			B0.w = steps[b].w0;
+			const Vec3 um = frame.transpose() * ((B0.v + B0.w.cross(p.rb)) - (A0.v + A0.w.cross(p.ra)));
+			auto       it = previous.find(geom->keys[k]);
+			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
+			if (bonded) {
+				bcm::law::CohesivePoint q;
+				q.area       = geom->weights[k];
+				q.opening    = bonded->openings[k];
+				q.slip       = bonded->slips[k];
+				p.law        = bcm::solver::Law::Cohesive;
+				p.tensionCap = bonded->Cn * q.area * h;
+				p.shearCap   = bonded->Ct * q.area * h;
+				p.mu         = 0;
+				p.shift      = bcm::law::cohesiveShift(q, h);
+			} else {
+				const Real gap = geom->gap(k);
+				if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);
+				// a point whose gap cannot close within this step needs no unknown
+				const Real reach = h * (uf.norm() + um.norm()) * 2;
+				if (gap > reach) continue;
+				p.law        = bcm::solver::Law::SignoriniCoulomb;
+				p.mu         = phys->mu;
+				p.tensionCap = p.shearCap = 0;
+				p.shift      = bcm::law::contactShift(gap, um, phys->en, phys->et, h);
+				// a tensile warm start (interface just failed) is outside the cone
+				if (p.r[0] <= 0) p.r.setZero();
+				else if (p.r.tail<2>().norm() > p.mu * p.r[0]) p.r.tail<2>() *= p.mu * p.r[0] / p.r.tail<2>().norm();
+			}
+			points.push_back(p);
+			uFree.push_back(uf);
+			uMinus.push_back(um);
+			grp.keys.push_back(geom->keys[k]);
+		}
+		grp.count = points.size() - grp.first;
+		groups.push_back(std::move(grp));
+	}
+
+	// ---------------------------------------------------------------- NLGS
+	bcm::solver::Settings set;
+	set.tolerance  = tolerance;
+	set.maxSweeps  = maxSweeps;
+	set.relaxation = relaxation;
+	set.order      = sweepOrder == "forward" ? bcm::solver::SweepOrder::Forward
+	                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
+	set.seed       = unsigned(scene->iter);
+	const auto                t0  = std::chrono::steady_clock::now();
+	const bcm::solver::Report rep = bcm::solver::solve(dofs, points, set);
+	solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+	sweeps    = rep.sweeps;
+	residual  = rep.residual;
+	converged = rep.converged;
+	totalSweeps += rep.sweeps;
+	totalUpdates += rep.updates;
+	if (!rep.converged) ++unconvergedSteps;
+	nPoints = int(points.size());
+
+	// ---------------------------------------------------------------- laws' state, energy split
+	nStuck = nAtThreshold = nClosed = nOpen = 0;
+	nFailedLastStep                         = 0;
+	for (Group& g : groups) {
+		g.phys->impulses.clear();
+		g.phys->impulseKeys.clear();
+		for (size_t k = 0; k < g.count; ++k) {
+			const Point& p  = points[g.first + k];
+			const Vec3   up = bcm::solver::localVelocity(dofs, p);
+			const Vec3&  uf = uFree[g.first + k];
+			const Real   wn = 0.5 * p.r[0] * (uf[0] + up[0]);
+			const Real   wt = 0.5 * p.r.tail<2>().dot(uf.tail<2>() + up.tail<2>());
+			g.phys->impulses.push_back(p.r);
+			g.phys->impulseKeys.push_back(g.keys[k]);
+			if (g.bonded) {
+				// key = point index for interfaces
+				const int               idx = g.keys[k];
+				bcm::law::CohesivePoint q;
+				q.area          = g.geom->weights[idx];
+				q.opening       = g.bonded->openings[idx];
+				q.slip          = g.bonded->slips[idx];
+				const Real bc   = g.bonded->Cn * q.area * q.opening + g.bonded->Ct * q.area * q.slip.norm();
+				bcm::law::accumulate(q, p.r, up, h, p.tensionCap, p.shearCap);
+				const Real after = g.bonded->Cn * q.area * q.opening + g.bonded->Ct * q.area * q.slip.norm();
+				g.bonded->openings[idx] = q.opening;
+				g.bonded->slips[idx]    = q.slip;
+				E.collision += -(wn + wt) - (after - bc);
+				E.stored += after - bc;
+				if (bcm::law::atThreshold(q)) ++nAtThreshold;
+				else ++nStuck;
+			} else {
+				E.friction += -wt;
+				E.collision += -wn;
+				if (p.r[0] > 0) ++nClosed;
+				else ++nOpen;
+			}
+		}
+		if (!g.bonded) continue;
+		std::vector<bcm::law::CohesivePoint> state(g.geom->weights.size());
+		for (size_t k = 0; k < state.size(); ++k) {
+			state[k].area    = g.geom->weights[k];
+			state[k].opening = g.bonded->openings[k];
+			state[k].slip    = g.bonded->slips[k];
+		}
+		const bcm::law::InterfaceParameters par { g.bonded->Cn, g.bonded->Ct, g.bonded->Gfn, g.bonded->Gft };
+		const bcm::law::Work                w = bcm::law::interfaceWork(state, par);
+		g.bonded->Gn                          = w.Gn;
+		g.bonded->Gt                          = w.Gt;
+		const bcm::law::Failure mode          = bcm::law::failureMode(w, par);
+		if (mode != bcm::law::Failure::None) {
+			const Real storedNow      = bcm::law::storedEnergy(state, par);
+			g.bonded->failed          = true;
+			g.bonded->failureMode     = mode == bcm::law::Failure::Normal ? 1 : 2;
+			g.bonded->failureIter     = scene->iter;
+			g.bonded->fractureEnergy  = storedNow;
+			E.fracture += storedNow;
+			E.stored -= storedNow;
+			Real area = 0;
+			for (const auto& q : state) area += q.area;
+			failedArea += area;
+			paperFractureEnergy += area * (mode == bcm::law::Failure::Normal ? g.bonded->Gfn : g.bonded->Gft);
+			++nFailed;
+			++nFailedLastStep;
+			// the opening stays as the geometric gap of the cells; the law's memory goes
+			std::fill(g.bonded->openings.begin(), g.bonded->openings.end(), 0);
+			std::fill(g.bonded->slips.begin(), g.bonded->slips.end(), Vector2r::Zero());
+		}
+	}
+
+	// ---------------------------------------------------------------- prescribed motions
+	// Σ r·(u_free + u⁺)/2 is the kinetic-energy change the impulses cause, plus the work they do on
+	// prescribed velocities (moving walls, blocked DOFs).  Only when such motions take part is that
+	// work computed, as the difference; otherwise the budget's closure measures round-off honestly.
+	bool prescribed = false;
+	for (const Point& p : points)
+		for (Body::id_t id : { p.a, p.b }) {
+			const Body& body = *(*scene->bodies)[id];
+			prescribed |= steps[id].dynamic ? body.state->blockedDOFs != 0 : steps[id].moves;
+		}
+	if (prescribed) {
+		Real kineticChange = 0;
+		for (const auto& b : *scene->bodies)
+			if (b && steps[b->id].dynamic)
+				kineticChange += kineticEnergy(steps[b->id], dofs[b->id].v, dofs[b->id].w) - kineticEnergy(steps[b->id], steps[b->id].vFree, steps[b->id].wFree);
+		E.imposed = kineticChange + (E.collision + E.friction + E.stored + E.fracture);
+	}
+
+	// ---------------------------------------------------------------- positions, orientations, velocities
+	for (const auto& b : *scene->bodies) {
+		if (!b || !steps[b->id].moves) continue;
+		State&          st = *b->state;
+		const BodyStep& s  = steps[b->id];
+		const BodyDofs& d  = dofs[b->id];
+		st.pos += h * ((1 - theta) * s.v0 + theta * d.v);
+		const Vector3r rot   = h * ((1 - theta) * s.w0 + theta * d.w);
+		const Real     angle = rot.norm();
+		if (angle > 0) st.ori = (Quaternionr(Eigen::AngleAxis<Real>(angle, rot / angle)) * st.ori).normalized();
+		st.vel = d.v;
+		if (!s.dynamic) {
+			st.angVel = d.w;
+			continue;
+		}
+		const Real     before = kineticEnergy(s, Vector3r::Zero(), d.w);
+		const Vector3r L      = s.inertia * d.w;
+		BodyStep       after  = s;
+		const Mat3     R      = st.ori.toRotationMatrix();
+		after.inertia         = R * st.inertia.asDiagonal() * R.transpose();
+		st.angVel             = s.rotationBlocked ? Vector3r(d.w) : Vector3r(after.inertia.inverse() * L);
+		st.angMom             = after.inertia * st.angVel;
+		E.rotation += kineticEnergy(after, Vector3r::Zero(), st.angVel) - before;
+		E.kinetic += kineticEnergy(after, st.vel, st.angVel);
+	}
+	if (scene->trackEnergy) addEnergies(E);
+}
+
+void MoreauJeanSolver::addEnergies(const StepEnergy& e)
+{
+	// signs: every term is such that O.energy.total() is conserved
+	scene->energy->set(e.kinetic, "kinetic", kineticIx);
+	scene->energy->add(-e.gravity, "gravWork", gravIx, false);
+	scene->energy->add(-e.force, "extForceWork", forceIx, false);
+	scene->energy->add(e.stored, "interfaceStored", storedIx, false);
+	scene->energy->add(e.fracture, "fracture", fractureIx, false);
+	scene->energy->add(e.friction, "friction", frictionIx, false);
+	scene->energy->add(e.collision, "collision", collisionIx, false);
+	scene->energy->add(-e.rotation, "inertiaRotation", rotationIx, false);
+	scene->energy->add(-e.imposed, "imposedWork", imposedIx, false);
+}
+
+} // namespace yade

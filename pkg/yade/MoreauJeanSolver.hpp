@@ -1,0 +1,74 @@
+// Moreau–Jean non-smooth contact dynamics for rigid cells (NSCD.md): replaces NewtonIntegrator.
+#pragma once
+#include <core/GlobalEngine.hpp>
+#include <string>
+
+namespace yade {
+
+class MoreauJeanSolver : public GlobalEngine {
+public:
+	void action() override;
+	void postLoad(MoreauJeanSolver&);
+
+private:
+	struct StepEnergy; // per-step work terms, filled while stepping
+	void addEnergies(const StepEnergy& e);
+
+public:
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(MoreauJeanSolver, GlobalEngine,
+		"Moreau–Jean time stepping with nonlinear Gauss–Seidel (NLGS) for rigid bodies in contact through "
+		":yref:`CellContactGeom`/:yref:`CellContactPhys` interactions: cohesive interfaces (:yref:`BondedInterfacePhys`, "
+		"rigid-plastic with energy-based failure) and Signorini–Coulomb contacts (failed interfaces, planes). Replaces "
+		":yref:`NewtonIntegrator`: per step it computes free velocities from gravity and :yref:`O.forces<ForceContainer>` "
+		"(permanent forces included), solves all contact impulses together, updates velocities, then positions and "
+		"orientations by the θ-method.\n\n"
+		"Rotations keep the angular momentum L = I ω (world frame): a free rigid body conserves L exactly; the kinetic "
+		"energy change caused by the world-frame inertia turning with the body is reported as *inertiaRotation*. "
+		"Convergence: NLGS stops when sqrt(Σ|Δr|²/Σ|r|²) over one sweep (r: point impulses) is below "
+		":yref:`tolerance<MoreauJeanSolver.tolerance>`, or after :yref:`maxSweeps<MoreauJeanSolver.maxSweeps>` sweeps.\n\n"
+		"Energies (with O.trackEnergy=True; O.energy.total() stays constant): kinetic; gravWork and extForceWork "
+		"(minus the work of gravity and of O.forces); interfaceStored (C·s·Δ stored in intact interfaces, recoverable); "
+		"fracture (stored energy of interfaces at the step they failed); friction (tangential dissipation at cohesionless "
+		"points); collision (normal dissipation at cohesionless points, and at intact points the impulse work not stored); "
+		"inertiaRotation (minus the kinetic energy change from turning inertia: numerical, vanishes with dt); imposedWork "
+		"(minus the work done by prescribed motions: moving walls, blocked DOFs with a velocity).",
+		((Vector3r, gravity, Vector3r::Zero(), , "Gravity acceleration [m/s²]."))
+		((Real, theta, 0.5, Attr::triggerPostLoad, "θ of the position update x⁺ = x⁻ + h[(1-θ)v⁻ + θv⁺], in (0, 1]."))
+		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "NLGS tolerance on the relative quadratic-mean impulse change of a sweep, > 0."))
+		((int, maxSweeps, 1000, Attr::triggerPostLoad, "Largest number of NLGS sweeps per step, >= 1."))
+		((bool, warmStart, true, , "Start each point's impulse from its value at the previous step (same interaction and key)."))
+		((std::string, sweepOrder, "alternating", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward', 'alternating' (forward then backward) or 'random'."))
+		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))
+		((int, sweeps, 0, Attr::readonly, "NLGS sweeps of the last step."))
+		((Real, residual, 0, Attr::readonly, "Final NLGS residual of the last step."))
+		((bool, converged, true, Attr::readonly, "Whether NLGS reached the tolerance at the last step."))
+		((long, totalSweeps, 0, Attr::readonly, "NLGS sweeps since the engine was created."))
+		((long, totalUpdates, 0, Attr::readonly, "Local point solves since the engine was created."))
+		((long, unconvergedSteps, 0, Attr::readonly, "Steps that ended at maxSweeps above the tolerance."))
+		((Real, solveTime, 0, Attr::readonly, "Wall time spent in NLGS sweeps [s] (for benchmarks)."))
+		((int, nPoints, 0, Attr::readonly, "Contact points in the last step's problem."))
+		((int, nStuck, 0, Attr::readonly, "Intact interface points closed and stuck after the last step."))
+		((int, nAtThreshold, 0, Attr::readonly, "Intact interface points open or slipping after the last step."))
+		((int, nClosed, 0, Attr::readonly, "Cohesionless points pushing (r_n > 0) in the last step."))
+		((int, nOpen, 0, Attr::readonly, "Cohesionless points not pushing in the last step."))
+		((int, nFailed, 0, Attr::readonly, "Interfaces failed so far."))
+		((int, nFailedLastStep, 0, Attr::readonly, "Interfaces that failed in the last step."))
+		((Real, failedArea, 0, Attr::readonly, "Total area of failed interfaces s [m²]."))
+		((Real, paperFractureEnergy, 0, Attr::readonly, "Σ s·G_f over failed interfaces (G_fn or G_ft after the failure mode) [J]: W_f as the paper defines it."))
+		((Real, maxPenetration, 0, Attr::readonly, "Largest penetration of a cohesionless point seen at the start of a step [m]."))
+		((int, kineticIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, gravIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, forceIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, storedIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, fractureIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, frictionIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, collisionIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, rotationIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, imposedIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		,
+		/* ctor */
+		,
+		/* py */
+	);
+	// clang-format on
+};
+REGISTER_SERIALIZABLE(MoreauJeanSolver);
+
+} // namespace yade

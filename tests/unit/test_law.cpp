@@ -1,0 +1,150 @@
+#include "law/InterfaceLaw.hpp"
+#include "law/LocalSolvers.hpp"
+#include <gtest/gtest.h>
+#include <random>
+
+using namespace bcm::law;
+
+namespace {
+// A symmetric positive definite block far from diagonal (strong normal–tangential coupling).
+Mat3 coupledW()
+{
+	Mat3 A;
+	A << 2.0, 0.9, -0.6, 0.9, 1.5, 0.4, -0.6, 0.4, 1.2;
+	return A;
+}
+}
+
+TEST(MinimizeInDisk, InteriorAndBoundary)
+{
+	Mat2 S;
+	S << 2, 0.5, 0.5, 1;
+	const Vec2 d(1, -1);
+	const Vec2 inside = minimizeInDisk(S, d, 10);
+	EXPECT_NEAR((S * inside + d).norm(), 0, 1e-15);
+	const Vec2 x = minimizeInDisk(S, d, 0.1);
+	EXPECT_NEAR(x.norm(), 0.1, 1e-15);
+	// KKT on the circle: S x + d = -λ x with λ > 0
+	const Vec2   g      = S * x + d;
+	const double lambda = -g.dot(x) / x.squaredNorm();
+	EXPECT_GT(lambda, 0);
+	EXPECT_NEAR((g + lambda * x).norm(), 0, 1e-13);
+	EXPECT_EQ(minimizeInDisk(S, d, 0), Vec2::Zero());
+}
+
+TEST(Cohesive, ClosedAndStuckWithinTheCaps)
+{
+	const Mat3 W = Mat3::Identity();
+	// pulled apart (c_n > 0 means opening) by less than the cap: the interface holds, u = 0
+	const Vec3 r = solveCohesive(W, Vec3(0.5, 0.2, -0.1), 1.0, 1.0);
+	EXPECT_NEAR((r - Vec3(-0.5, -0.2, 0.1)).norm(), 0, 1e-15);
+}
+
+TEST(Cohesive, OpensAtTheTensionCap)
+{
+	const Vec3 r = solveCohesive(Mat3::Identity(), Vec3(3.0, 0, 0), 1.0, 1.0);
+	EXPECT_DOUBLE_EQ(r[0], -1.0); // u_n = 2 > 0: open, pulling with C_n s h
+	EXPECT_EQ(r.tail<2>(), Vec2::Zero());
+}
+
+TEST(Cohesive, CompressionIsUnlimited)
+{
+	const Vec3 r = solveCohesive(Mat3::Identity(), Vec3(-50, 0, 0), 1.0, 1.0);
+	EXPECT_DOUBLE_EQ(r[0], 50);
+}
+
+TEST(Cohesive, SlipsAtTheShearCap)
+{
+	const Vec3 r = solveCohesive(Mat3::Identity(), Vec3(0, 3, 4), 1.0, 2.0);
+	EXPECT_NEAR((r - Vec3(0, -1.2, -1.6)).norm(), 0, 1e-15); // |r_t| = 2 opposite to the slip velocity
+}
+
+TEST(Cohesive, CoupledBlockSatisfiesTheLawExactly)
+{
+	const Mat3      W = coupledW();
+	std::mt19937    rng(3);
+	std::normal_distribution<double> n(0, 2);
+	for (int k = 0; k < 200; ++k) {
+		const Vec3   c(n(rng), n(rng), n(rng));
+		const double tn = std::abs(n(rng)), ts = std::abs(n(rng));
+		const Vec3   r = solveCohesive(W, c, tn, ts);
+		EXPECT_LT(cohesiveResidual(r, W * r + c, tn, ts), 1e-12) << k;
+	}
+}
+
+TEST(SignoriniCoulomb, SeparatingGivesNoImpulse)
+{
+	const Mat3 W = Mat3::Identity();
+	EXPECT_EQ(solveSignoriniCoulomb(W, W, Vec3(1, 5, 0), 0.5, Vec3::Zero()), Vec3::Zero());
+}
+
+TEST(SignoriniCoulomb, StickInsideTheCone)
+{
+	const Mat3 W = Mat3::Identity();
+	const Vec3 r = solveSignoriniCoulomb(W, W, Vec3(-2, 0.5, 0), 0.5, Vec3::Zero());
+	EXPECT_NEAR((r - Vec3(2, -0.5, 0)).norm(), 0, 1e-15);
+}
+
+TEST(SignoriniCoulomb, SlideOnTheConeBoundary)
+{
+	const Mat3 W = Mat3::Identity();
+	const Vec3 r = solveSignoriniCoulomb(W, W, Vec3(-2, 3, 4), 0.5, Vec3::Zero());
+	// r_n = 2 closes the normal gap; r_t = -μ r_n along the slip direction (0.6, 0.8)
+	EXPECT_NEAR((r - Vec3(2, -0.6, -0.8)).norm(), 0, 1e-13);
+}
+
+TEST(SignoriniCoulomb, FrictionlessSlides)
+{
+	const Mat3 W = Mat3::Identity();
+	EXPECT_NEAR((solveSignoriniCoulomb(W, W, Vec3(-2, 3, 4), 0, Vec3::Zero()) - Vec3(2, 0, 0)).norm(), 0, 1e-15);
+}
+
+TEST(SignoriniCoulomb, CoupledBlockSatisfiesTheLawExactly)
+{
+	const Mat3      W = coupledW(), Winv = W.inverse();
+	std::mt19937    rng(5);
+	std::normal_distribution<double> n(0, 2);
+	for (double mu : { 0.1, 0.4, 1.0 })
+		for (int k = 0; k < 200; ++k) {
+			const Vec3 c(n(rng), n(rng), n(rng));
+			const Vec3 r = solveSignoriniCoulomb(W, Winv, c, mu, Vec3::Zero());
+			EXPECT_LT(signoriniCoulombResidual(r, W * r + c, mu), 1e-10) << "mu " << mu << " case " << k;
+		}
+}
+
+TEST(InterfaceState, AccumulatesOpeningOnlyAtTheCap)
+{
+	CohesivePoint q;
+	q.area = 2;
+	accumulate(q, Vec3(-1, 0, 0), Vec3(0.5, 0, 0), 0.1, 1.0, 1.0); // at the tension cap, opening
+	EXPECT_DOUBLE_EQ(q.opening, 0.05);
+	accumulate(q, Vec3(-0.3, 0, 0), Vec3(1e-17, 0, 0), 0.1, 1.0, 1.0); // inside the cap: closed
+	EXPECT_EQ(q.opening, 0);
+	accumulate(q, Vec3(0, 1, 0), Vec3(0, -2, 0), 0.1, 1.0, 1.0); // on the shear cap: slips
+	EXPECT_DOUBLE_EQ(q.slip[0], -0.2);
+}
+
+TEST(InterfaceState, WorkFailureAndStoredEnergy)
+{
+	const InterfaceParameters p { 2.0, 3.0, 1.0, 10.0 };
+	std::vector<CohesivePoint> pts(2);
+	pts[0].area    = 1;
+	pts[1].area    = 3;
+	pts[0].opening = 0.4;
+	pts[1].slip    = Vec2(0.3, 0.4);
+	const Work w = interfaceWork(pts, p);
+	EXPECT_DOUBLE_EQ(w.Gn, 2.0 * 0.4 / 4);
+	EXPECT_DOUBLE_EQ(w.Gt, 3.0 * 3 * 0.5 / 4);
+	EXPECT_EQ(failureMode(w, p), Failure::None);
+	EXPECT_DOUBLE_EQ(storedEnergy(pts, p), 2.0 * 0.4 + 3.0 * 3 * 0.5);
+	pts[0].opening = 2.0;
+	EXPECT_EQ(failureMode(interfaceWork(pts, p), p), Failure::Normal);
+	EXPECT_EQ(failureMode(Work { 0, 0 }, InterfaceParameters { 1, 1, 0, 1 }), Failure::Normal); // G_f = 0 fails at once
+}
+
+TEST(ContactShift, GapAndRestitution)
+{
+	const Vec3 s = contactShift(0.2, Vec3(-3, 1, 0), 0.5, 0.0, 0.1);
+	EXPECT_DOUBLE_EQ(s[0], 0.5 * -3 + 1.5 * 2.0);
+	EXPECT_EQ(contactShift(-0.1, Vec3(2, 0, 0), 0.5, 0, 0.1), Vec3::Zero()); // penetrated: no push-out, separating: no restitution
+}

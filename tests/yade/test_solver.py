@@ -1,0 +1,242 @@
+"""Moreau–Jean solver with NLGS: closed-form cases (issue 4)."""
+import math
+import unittest
+
+from yade import O
+from yade.minieigenHP import Matrix3, Quaternion, Vector3
+
+import bcm
+
+G = 9.81
+
+
+def cube(a, offset=(0, 0, 0)):
+    ox, oy, oz = offset
+    return [(ox + x * a, oy + y * a, oz + z * a) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+
+
+def solver():
+    return O.engines[-1]
+
+
+def world_inertia(b):
+    R = b.state.ori.toRotationMatrix()
+    I = b.state.inertia
+    return R * Matrix3(I[0], 0, 0, 0, I[1], 0, 0, 0, I[2]) * R.transpose()
+
+
+class OnThePlane(unittest.TestCase):
+    a = 1e-3
+
+    def setUp(self):
+        O.reset()
+        self.mat = bcm.BondedCellMat(density=1000, mu=0.3)
+        self.block = O.bodies[bcm.build_cells([cube(self.a)], material=self.mat).cell_ids[0]]
+        self.plane = bcm.scene.add_plane(0.0, mu=0.4)
+        O.dt = 1e-4
+        O.trackEnergy = True
+
+    def contact(self):
+        I = O.interactions[self.block.id, self.plane]
+        return I if I.isReal else None
+
+    def test_resting_block_does_not_drift_and_carries_m_g_h(self):
+        O.engines = bcm.scene.engines(tolerance=1e-13)
+        pos0, ori0 = Vector3(self.block.state.pos), Quaternion(self.block.state.ori)
+        m = self.block.state.mass
+        for _ in range(300):
+            O.step()
+            total = sum(r[0] for r in self.contact().phys.impulses)
+            self.assertAlmostEqual(total / (m * G * O.dt), 1.0, delta=1e-9)
+        self.assertLess((self.block.state.pos - pos0).norm(), 1e-12 * self.a)
+        self.assertLess(self.block.state.ori.angularDistance(ori0), 1e-12)
+        self.assertEqual(solver().unconvergedSteps, 0)
+
+    def test_sliding_block_decelerates_at_mu_g(self):
+        O.engines = bcm.scene.engines(tolerance=1e-13)
+        v0, mu = 0.05, 0.4  # the plane's material sets the friction of cell-plane contacts
+        self.block.state.vel = Vector3(v0, 0, 0)
+        x0 = self.block.state.pos[0]
+        t_stop = v0 / (mu * G)
+        n_stop = int(t_stop / O.dt)
+        for k in range(1, n_stop + 20):
+            O.step()
+            expected = max(v0 - mu * G * k * O.dt, 0.0)
+            self.assertAlmostEqual(self.block.state.vel[0], expected, delta=1e-9 * v0, msg="step %d" % k)
+        distance = self.block.state.pos[0] - x0
+        self.assertAlmostEqual(distance, v0 ** 2 / (2 * mu * G), delta=v0 * O.dt)  # exact but for the last step
+        budget = bcm.scene.energy_budget(0.5 * self.block.state.mass * v0 ** 2)
+        self.assertAlmostEqual(budget["friction"] / (0.5 * self.block.state.mass * v0 ** 2), 1.0, delta=1e-6)
+        self.assertLess(budget["closure_error"], 1e-9)
+
+    def test_drop_without_restitution_does_not_bounce(self):
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-13)
+        v = 2.0
+        self.block.state.vel = Vector3(0, 0, -v)  # touching the plane (gap 0) at the start
+        KE = 0.5 * self.block.state.mass * v ** 2
+        for _ in range(5):
+            O.step()
+            self.assertAlmostEqual(self.block.state.vel[2], 0.0, delta=1e-12 * v)
+        budget = bcm.scene.energy_budget(KE)
+        self.assertAlmostEqual(budget["collision"] / KE, 1.0, delta=1e-9)  # ½ m u_n² lost exactly
+        self.assertLess(budget["closure_error"], 1e-12)
+
+    def test_drop_with_restitution_rebounds_at_e_v(self):
+        O.bodies[self.plane].mat = bcm.BondedCellMat(mu=0.4, en=0.5)
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-13)
+        v = 2.0
+        self.block.state.vel = Vector3(0, 0, -v)
+        O.step()
+        self.assertAlmostEqual(self.block.state.vel[2], 0.5 * v, delta=1e-12 * v)
+        KE = 0.5 * self.block.state.mass * v ** 2
+        budget = bcm.scene.energy_budget(KE)
+        self.assertAlmostEqual(budget["collision"] / KE, 1 - 0.25, delta=1e-9)
+
+    def test_falling_block_lands_without_penetrating_beyond_the_stated_bound(self):
+        O.engines = bcm.scene.engines(gravity=(0, 0, -G), tolerance=1e-12)
+        self.block.state.pos += Vector3(0, 0, 1e-4)
+        v_impact = math.sqrt(2 * G * 1e-4)
+        for _ in range(200):
+            O.step()
+        self.assertAlmostEqual(self.block.state.vel.norm(), 0.0, delta=1e-9)
+        # θ-method: penetration <= (1-θ) h |u_n| at impact
+        self.assertLessEqual(solver().maxPenetration, 0.5 * O.dt * (v_impact + G * O.dt) * (1 + 1e-9))
+        budget = bcm.scene.energy_budget(0.0)
+        self.assertLess(budget["closure_error"], 1e-9)
+
+
+class TwoBondedCells(unittest.TestCase):
+    a = 1e-3
+
+    def build(self, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0):
+        O.reset()
+        self.mat = bcm.BondedCellMat(density=1000, Cn=Cn, Ct=Ct, Gfn=Gfn, Gft=Gft)
+        p = bcm.build_cells([cube(self.a), cube(self.a, (self.a, 0, 0))], material=self.mat)
+        self.fixed, self.free = [O.bodies[i] for i in p.cell_ids]
+        self.fixed.dynamic = False
+        self.s = p.interfaces[0].area
+        self.I = O.interactions[self.fixed.id, self.free.id]
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-13)
+        O.dt = 1e-8
+        O.trackEnergy = True
+
+    def pull(self, direction, F):
+        f = Vector3(*direction) * F
+        O.forces.setPermF(self.free.id, f)
+        # a shear force at the cell's centre would also bend the interface: cancel that moment
+        lever = Vector3(self.a, 0.5 * self.a, 0.5 * self.a) - self.free.state.pos
+        O.forces.setPermT(self.free.id, lever.cross(f))
+
+    def test_no_motion_below_the_strength(self):
+        self.build()
+        self.pull((1, 0, 0), 0.9 * self.mat.Cn * self.s)
+        pos0 = Vector3(self.free.state.pos)
+        for _ in range(100):
+            O.step()
+        self.assertLess((self.free.state.pos - pos0).norm(), 1e-15 * self.a)
+        self.assertFalse(self.I.phys.failed)
+        self.assertEqual(max(self.I.phys.openings), 0.0)
+
+    def run_to_failure(self, direction, strength, G_f, state_of):
+        F = 1.5 * strength * self.s
+        self.pull(direction, F)
+        m, h = self.free.state.mass, O.dt
+        k = 0
+        while not self.I.phys.failed:
+            O.step()
+            k += 1
+            if not self.I.phys.failed:
+                # discrete Δ(k) = h² (F - C s)/m · k(k+1)/2  →  (F - C s) t²/(2m) as h → 0
+                expected = h * h * (F - strength * self.s) / m * k * (k + 1) / 2
+                for d in state_of(self.I.phys):
+                    self.assertAlmostEqual(d / expected, 1.0, delta=1e-8, msg="step %d" % k)
+            self.assertLess(k, 10000)
+        # fails at the first step where C Δ >= G_f
+        k_expected = next(j for j in range(1, 10000) if strength * h * h * (F - strength * self.s) / m * j * (j + 1) / 2 >= G_f)
+        self.assertEqual(k, k_expected)
+        self.assertAlmostEqual(self.I.phys.fractureEnergy / (G_f * self.s), 1.0, delta=3.0 / k)
+        self.assertAlmostEqual(solver().paperFractureEnergy, G_f * self.s, delta=1e-12 * G_f * self.s)
+        # free flight afterwards: the force alone accelerates the cell (the torque that kept the force's line
+        # on the interface would now spin the cell into its neighbour)
+        O.forces.setPermT(self.free.id, Vector3.Zero)
+        v = Vector3(self.free.state.vel)
+        for _ in range(10):
+            O.step()
+        dv = (self.free.state.vel - v).dot(Vector3(*direction))
+        self.assertAlmostEqual(dv / (10 * h * F / m), 1.0, delta=1e-9)
+        return k
+
+    def test_tension_opens_at_Cn_and_fails_at_Gfn(self):
+        self.build()
+        self.run_to_failure((1, 0, 0), self.mat.Cn, self.mat.Gfn, lambda p: p.openings)
+        self.assertEqual(self.I.phys.failureMode, 1)
+        budget = bcm.scene.energy_budget(0.0)
+        self.assertLess(budget["closure_error"], 1e-9)
+
+    def test_shear_slips_at_Ct_and_fails_at_Gft(self):
+        self.build(Cn=5e6, Ct=1e6, Gfn=10.0, Gft=0.5)
+        self.run_to_failure((0, 1, 0), self.mat.Ct, self.mat.Gft, lambda p: [s.norm() for s in p.slips])
+        self.assertEqual(self.I.phys.failureMode, 2)
+
+    def test_zero_fracture_energy_fails_at_once(self):
+        self.build(Gfn=0.0)
+        O.step()
+        self.assertTrue(self.I.phys.failed)
+        self.assertEqual(solver().nFailed, 1)
+
+
+class FreeFlight(unittest.TestCase):
+    def test_tumbling_cell_conserves_momenta(self):
+        O.reset()
+        p = bcm.build_particle(n_cells=3, seed=4)
+        for I in O.interactions:
+            O.interactions.erase(I.id1, I.id2)
+        b = O.bodies[p.cell_ids[0]]
+        for i in p.cell_ids[1:]:
+            O.bodies[i].dynamic = False
+            O.bodies[i].state.pos += Vector3(1, 0, 0)  # out of the way
+        b.state.vel = Vector3(0.1, -0.2, 0.3)
+        b.state.angVel = Vector3(300, -500, 800)
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0))
+        O.dt = 1e-6
+        P0 = b.state.mass * b.state.vel
+        L0 = world_inertia(b) * b.state.angVel
+        for _ in range(1000):
+            O.step()
+        self.assertLess((b.state.mass * b.state.vel - P0).norm(), 1e-14 * P0.norm())
+        L = world_inertia(b) * b.state.angVel
+        self.assertLess((L - L0).norm(), 1e-12 * L0.norm())
+
+
+class ImpactOfAParticle(unittest.TestCase):
+    def drop(self):
+        O.reset()
+        p = bcm.build_particle(n_cells=100, seed=1, orientation="random")
+        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
+        for i in p.cell_ids:
+            O.bodies[i].state.pos -= Vector3(0, 0, lowest - 2e-6)
+            O.bodies[i].state.vel = Vector3(0, 0, -6.0)
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-4, max_sweeps=300)
+        O.dt = 2e-7
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        for _ in range(40):
+            O.step()
+        return p, bcm.scene.energy_budget(KE0)
+
+    def test_budget_closes_and_runs_are_identical(self):
+        p, budget = self.drop()
+        for name in bcm.scene.ENERGY_TERMS:
+            self.assertTrue(math.isfinite(budget[name]), name)
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+        self.assertGreater(solver().nFailed, 0)
+        state1 = [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) for i in p.cell_ids]
+        _, budget2 = self.drop()
+        state2 = [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) for i in p.cell_ids]
+        self.assertEqual(state1, state2)
+        self.assertEqual(budget["fracture"], budget2["fracture"])
+
+
+if __name__ == "__main__":
+    unittest.main()
