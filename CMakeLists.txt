@@ -151,6 +151,7 @@ if(BCM_BUILD_TESTS)
     tests/unit/test_validation.cpp
     tests/unit/test_tessellation.cpp
     tests/unit/test_law.cpp
+    tests/unit/test_contact_points.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)

@@ -53,8 +53,11 @@ namespace solver {
 		if (points.empty()) return rep;
 		std::vector<size_t> order(points.size());
 		std::iota(order.begin(), order.end(), 0);
+		if (settings.baseOrder.size() == points.size()) order = settings.baseOrder;
 		std::mt19937 rng(settings.seed);
-		rep.converged = false;
+		rep.converged   = false;
+		double velocity = 0;
+		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
@@ -67,9 +70,12 @@ namespace solver {
 				const Vec3 dr = settings.relaxation * (local - p.r);
 				applyImpulse(bodies, p, dr);
 				p.r += dr;
-				change += dr.squaredNorm();
-				size += p.r.squaredNorm();
+				if (settings.measure == Measure::Impulse) {
+					change += dr.squaredNorm();
+					size += p.r.squaredNorm();
+				} else change += (p.W * dr).squaredNorm();
 			}
+			if (settings.measure == Measure::Velocity) size = velocity;
 			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);

@@ -26,6 +26,7 @@ namespace solver {
 		Mat3 W, Winv;       // Delassus block in the local frame and its inverse
 		Vec3 shift;         // law shift added to the local velocity (gap/h, Δ/h, restitution)
 		Vec3 r;             // impulse in the local frame (warm start in, solution out)
+		Vec3 uRef;          // reference velocity of the point for the Velocity measure (its free velocity)
 		Law  law;
 		double mu;          // Coulomb coefficient (SignoriniCoulomb)
 		double tensionCap, shearCap; // C·s·h (Cohesive)
@@ -33,12 +34,24 @@ namespace solver {
 
 	enum class SweepOrder { Forward, Alternating, Random };
 
+	// Convergence measures over one sweep (Δr: impulse changes of the sweep):
+	//   Velocity: sqrt(Σ|W Δr|² / Σ|u_ref|²), the relative-velocity changes the sweep made, against the
+	//             points' free relative velocities u_ref (what the impulses have to correct);
+	//   Impulse:  sqrt(Σ|Δr|² / Σ|r|²).  On a statically indeterminate cluster (an intact particle) the
+	//             impulses are not unique and drift along self-stress states long after the motion has
+	//             converged, so this one is much stricter.
+	enum class Measure { Velocity, Impulse };
+
 	struct Settings {
-		double     tolerance  = 1e-6; // on sqrt(Σ|Δr|²/Σ|r|²) over one sweep
+		double     tolerance  = 1e-6;
+		Measure    measure    = Measure::Velocity;
+		double     velocityFloor = 0; // added to every |u_ref| (Velocity measure), so that round-off-level
+		                              // free velocities (a cluster falling as one) do not make the test relative to noise
 		int        maxSweeps  = 1000;
-		SweepOrder order      = SweepOrder::Alternating;
+		SweepOrder order      = SweepOrder::Forward;
 		double     relaxation = 1;    // r ← r + ω (r_local − r)
 		unsigned   seed       = 0;    // for SweepOrder::Random
+		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 	};
 
 	struct Report {

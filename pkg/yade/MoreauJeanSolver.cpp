@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <numeric>
 #include <stdexcept>
 
 namespace yade {
@@ -28,6 +29,24 @@ struct MoreauJeanSolver::StepEnergy {
 
 void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 {
+	try {
+		validate();
+	} catch (const std::invalid_argument&) {
+		// a rejected assignment from Python must not stay in the engine
+		theta       = lastValid.theta;
+		tolerance   = lastValid.tolerance;
+		maxSweeps   = lastValid.maxSweeps;
+		relaxation  = lastValid.relaxation;
+		sweepOrder  = lastValid.sweepOrder;
+		convergence = lastValid.convergence;
+		sweepFrom   = lastValid.sweepFrom;
+		throw;
+	}
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom };
+}
+
+void MoreauJeanSolver::validate() const
+{
 	using bcm::Range;
 	bcm::requireInRange("MoreauJeanSolver.theta", theta, Range { 0, 1, true, false }, "θ");
 	bcm::requireInRange("MoreauJeanSolver.tolerance", tolerance, Range::positive(), "NLGS tolerance");
@@ -35,6 +54,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 	bcm::requireInRange("MoreauJeanSolver.relaxation", relaxation, Range { 0, 2, true, true }, "relaxation");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
 		throw std::invalid_argument("MoreauJeanSolver.sweepOrder = '" + sweepOrder + "' is invalid: must be 'forward', 'alternating' or 'random'");
+	if (convergence != "velocity" && convergence != "impulse")
+		throw std::invalid_argument("MoreauJeanSolver.convergence = '" + convergence + "' is invalid: must be 'velocity' or 'impulse'");
+	if (sweepFrom != "gravity" && sweepFrom != "stored")
+		throw std::invalid_argument("MoreauJeanSolver.sweepFrom = '" + sweepFrom + "' is invalid: must be 'gravity' or 'stored'");
 }
 
 namespace {
@@ -96,7 +119,7 @@ void MoreauJeanSolver::action()
 {
 	const Real h = scene->dt;
 	if (!(h > 0) || !std::isfinite(h)) throw std::invalid_argument("MoreauJeanSolver: O.dt = " + std::to_string(h) + " is invalid: must be a finite number > 0");
-	postLoad(*this);
+	validate();
 	scene->forces.sync();
 	const auto nb = scene->bodies->size();
 
@@ -217,6 +240,7 @@ void MoreauJeanSolver::action()
 				if (p.r[0] <= 0) p.r.setZero();
 				else if (p.r.tail<2>().norm() > p.mu * p.r[0]) p.r.tail<2>() *= p.mu * p.r[0] / p.r.tail<2>().norm();
 			}
+			p.uRef = uf;
 			points.push_back(p);
 			uFree.push_back(uf);
 			uMinus.push_back(um);
@@ -231,9 +255,26 @@ void MoreauJeanSolver::action()
 	set.tolerance  = tolerance;
 	set.maxSweeps  = maxSweeps;
 	set.relaxation = relaxation;
+	set.measure    = convergence == "impulse" ? bcm::solver::Measure::Impulse : bcm::solver::Measure::Velocity;
+	{
+		Real fastest = 0;
+		for (const auto& b : *scene->bodies)
+			if (b && steps[b->id].dynamic) fastest = std::max(fastest, steps[b->id].vFree.norm());
+		set.velocityFloor = 1e-9 * fastest;
+	}
 	set.order      = sweepOrder == "forward" ? bcm::solver::SweepOrder::Forward
 	                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
 	set.seed       = unsigned(scene->iter);
+	if (sweepFrom != "stored") {
+		// sweep from the supports upwards: the load path then carries information through the cluster
+		// in the first sweeps instead of one cell per sweep
+		Vector3r up = sweepFrom == "gravity" && gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
+		std::vector<Real> height(points.size());
+		for (size_t k = 0; k < points.size(); ++k) height[k] = (bodyState(points[k].a).pos + points[k].ra).dot(up);
+		set.baseOrder.resize(points.size());
+		std::iota(set.baseOrder.begin(), set.baseOrder.end(), 0);
+		std::stable_sort(set.baseOrder.begin(), set.baseOrder.end(), [&](size_t x, size_t y) { return height[x] < height[y]; });
+	}
 	const auto                t0  = std::chrono::steady_clock::now();
 	const bcm::solver::Report rep = bcm::solver::solve(dofs, points, set);
 	solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -10,9 +10,18 @@ public:
 	void action() override;
 	void postLoad(MoreauJeanSolver&);
 
+	void validate() const; // throws std::invalid_argument naming the first setting out of range
+
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping
 	void addEnergies(const StepEnergy& e);
+	struct Settings {
+		Real        theta, tolerance;
+		int         maxSweeps;
+		Real        relaxation;
+		std::string sweepOrder, convergence, sweepFrom;
+	};
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity" };
 
 public:
 	// clang-format off
@@ -25,7 +34,7 @@ public:
 		"orientations by the θ-method.\n\n"
 		"Rotations keep the angular momentum L = I ω (world frame): a free rigid body conserves L exactly; the kinetic "
 		"energy change caused by the world-frame inertia turning with the body is reported as *inertiaRotation*. "
-		"Convergence: NLGS stops when sqrt(Σ|Δr|²/Σ|r|²) over one sweep (r: point impulses) is below "
+		"Convergence: NLGS stops when the measure of a sweep (:yref:`convergence<MoreauJeanSolver.convergence>`) is below "
 		":yref:`tolerance<MoreauJeanSolver.tolerance>`, or after :yref:`maxSweeps<MoreauJeanSolver.maxSweeps>` sweeps.\n\n"
 		"Energies (with O.trackEnergy=True; O.energy.total() stays constant): kinetic; gravWork and extForceWork "
 		"(minus the work of gravity and of O.forces); interfaceStored (C·s·Δ stored in intact interfaces, recoverable); "
@@ -35,10 +44,12 @@ public:
 		"(minus the work done by prescribed motions: moving walls, blocked DOFs with a velocity).",
 		((Vector3r, gravity, Vector3r::Zero(), , "Gravity acceleration [m/s²]."))
 		((Real, theta, 0.5, Attr::triggerPostLoad, "θ of the position update x⁺ = x⁻ + h[(1-θ)v⁻ + θv⁺], in (0, 1]."))
-		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "NLGS tolerance on the relative quadratic-mean impulse change of a sweep, > 0."))
+		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "NLGS tolerance, > 0, on the measure chosen by :yref:`convergence<MoreauJeanSolver.convergence>`."))
+		((std::string, convergence, "velocity", Attr::triggerPostLoad, "Convergence measure of a sweep: 'velocity' — sqrt(Σ|W_α Δr_α|² / Σ|u_free,α|²), the relative-velocity corrections the sweep still made against the free relative velocities the impulses correct; or 'impulse' — sqrt(Σ|Δr|²/Σ|r|²), much stricter on intact particles, whose impulses are not unique (statically indeterminate) and drift along self-stress states after the motion has converged."))
 		((int, maxSweeps, 1000, Attr::triggerPostLoad, "Largest number of NLGS sweeps per step, >= 1."))
 		((bool, warmStart, true, , "Start each point's impulse from its value at the previous step (same interaction and key)."))
-		((std::string, sweepOrder, "alternating", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward', 'alternating' (forward then backward) or 'random'."))
+		((std::string, sweepOrder, "forward", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward' (default; measured fastest), 'alternating' (forward then backward) or 'random' (reshuffled every sweep, reproducibly)."))
+		((std::string, sweepFrom, "gravity", Attr::triggerPostLoad, "Base order of the points in a forward sweep: 'gravity' (from the lowest point up, along -gravity; +z without gravity) or 'stored' (interaction order)."))
 		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))
 		((int, sweeps, 0, Attr::readonly, "NLGS sweeps of the last step."))
 		((Real, residual, 0, Attr::readonly, "Final NLGS residual of the last step."))

@@ -240,3 +240,42 @@ class ImpactOfAParticle(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class SolverSettings(unittest.TestCase):
+    def test_invalid_settings_are_rejected_by_name(self):
+        s = bcm.MoreauJeanSolver()
+        for name, value, text in (("theta", 0.0, "(0, 1]"), ("theta", 1.5, "(0, 1]"), ("tolerance", -1e-6, "(0, inf)"),
+                                  ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)")):
+            with self.assertRaises(ValueError) as ctx:
+                setattr(s, name, value)
+            self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
+            self.assertIn(text, str(ctx.exception))
+        for name in ("sweepOrder", "convergence", "sweepFrom"):
+            with self.assertRaises(ValueError) as ctx:
+                setattr(s, name, "sideways")
+            self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
+
+    def test_non_positive_time_step_stops_the_run_with_a_message(self):
+        O.reset()
+        bcm.build_cells([cube(1e-3)])
+        O.engines = bcm.scene.engines()
+        O.dt = 0.0
+        with self.assertRaises(Exception) as ctx:
+            O.step()
+        self.assertIn("O.dt", str(ctx.exception))
+
+    def test_unconverged_steps_are_counted(self):
+        O.reset()
+        p = bcm.build_particle(n_cells=10, seed=1)
+        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
+        for i in p.cell_ids:
+            O.bodies[i].state.pos -= Vector3(0, 0, lowest)
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-12, max_sweeps=2)
+        O.dt = 2e-7
+        for _ in range(3):
+            O.step()
+        self.assertGreater(solver().unconvergedSteps, 0)
+        self.assertFalse(solver().converged)
+        self.assertEqual(solver().sweeps, 2)

@@ -1,0 +1,55 @@
+"""Benchmark of the Moreau–Jean/NLGS solver: cost per contact-point update, sweeps per step, wall time
+per step, for a bonded-cell particle resting on the plane and during an impact, warm start on and off.
+
+    scripts/yade-bcm -n -x scripts/bench_solver.py [--cells 100 1000] [--steps 40] [--dt 2e-7] [--tol 1e-4]
+"""
+import argparse
+import sys
+import time
+
+from yade import O
+from yade.minieigenHP import Vector3
+
+import bcm
+
+parser = argparse.ArgumentParser(prog="bench_solver.py")
+parser.add_argument("--cells", type=int, nargs="+", default=[100, 1000])
+parser.add_argument("--steps", type=int, default=40)
+parser.add_argument("--dt", type=float, default=2e-7)
+parser.add_argument("--tol", type=float, default=1e-4)
+parser.add_argument("--max-sweeps", type=int, default=1000)
+parser.add_argument("--velocity", type=float, default=6.0)
+args = parser.parse_args(sys.argv[1:])
+
+
+def setup(n, speed, warm):
+    O.reset()
+    p = bcm.build_particle(n_cells=n, seed=1, orientation="random")
+    lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
+    # resting: lowest vertex on the plane; impact: lowest vertex one step above it, falling at `speed`
+    lift = 0.0 if speed == 0 else speed * args.dt * 0.5
+    for i in p.cell_ids:
+        O.bodies[i].state.pos -= Vector3(0, 0, lowest - lift)
+        O.bodies[i].state.vel = Vector3(0, 0, -speed)
+    bcm.scene.add_plane(0.0)
+    O.engines = bcm.scene.engines(tolerance=args.tol, max_sweeps=args.max_sweeps, warmStart=warm)
+    O.dt = args.dt
+    return p
+
+
+print("%6s %8s %6s %8s %10s %10s %12s %12s %8s" % ("cells", "case", "warm", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "unconv"))
+for n in args.cells:
+    for case, speed in (("rest", 0.0), ("impact", args.velocity)):
+        for warm in (True, False):
+            setup(n, speed, warm)
+            s = O.engines[-1]
+            sweeps = []
+            t0 = time.perf_counter()
+            for _ in range(args.steps):
+                O.step()
+                sweeps.append(s.sweeps)
+            wall = time.perf_counter() - t0
+            print("%6d %8s %6s %8d %10.1f %10d %12.1f %12.2f %8d" % (
+                n, case, "on" if warm else "off", s.nPoints, sum(sweeps) / len(sweeps), max(sweeps),
+                1e9 * s.solveTime / max(s.totalUpdates, 1), 1e3 * wall / args.steps, s.unconvergedSteps))
+            sys.stdout.flush()

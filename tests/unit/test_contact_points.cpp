@@ -1,0 +1,111 @@
+#include "geometry/ContactPoints.hpp"
+#include "geometry/MassProperties.hpp"
+#include "solver/Nlgs.hpp"
+#include <gtest/gtest.h>
+
+using namespace bcm::geometry;
+
+TEST(InterfacePoints, ReproduceAreaCentroidAndSecondMoment)
+{
+	// a 2 × 1 rectangle in the plane z = 0.5: J = diag(b h³/12 ...) about its centroid
+	const std::vector<Vec3> rect { Vec3(0, 0, 0.5), Vec3(2, 0, 0.5), Vec3(2, 1, 0.5), Vec3(0, 1, 0.5) };
+	for (int n : { 3, 4, 7 }) {
+		const WeightedPoints w = interfacePoints(rect, Vec3(0, 0, 1), n);
+		ASSERT_EQ(int(w.points.size()), n);
+		double area = 0;
+		Vec3   c    = Vec3::Zero();
+		Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+		for (int k = 0; k < n; ++k) {
+			area += w.weights[k];
+			c += w.weights[k] * w.points[k];
+		}
+		c /= area;
+		for (int k = 0; k < n; ++k) J += w.weights[k] * (w.points[k] - c) * (w.points[k] - c).transpose();
+		EXPECT_NEAR(area, 2.0, 1e-14);
+		EXPECT_NEAR((c - Vec3(1, 0.5, 0.5)).norm(), 0, 1e-14);
+		EXPECT_NEAR(J(0, 0), 1.0 * 8 / 12, 1e-13); // ∫x² over [-1,1]×[-0.5,0.5]
+		EXPECT_NEAR(J(1, 1), 2.0 * 1 / 12, 1e-13);
+		EXPECT_NEAR(J(0, 1), 0, 1e-13);
+		for (const Vec3& p : w.points) {
+			EXPECT_NEAR(p[2], 0.5, 1e-15);
+			EXPECT_TRUE(p[0] > 0 && p[0] < 2 && p[1] > 0 && p[1] < 1) << "points lie inside the polygon";
+		}
+	}
+	EXPECT_THROW(interfacePoints(rect, Vec3(0, 0, 1), 2), std::invalid_argument);
+}
+
+TEST(PlaneContactVertices, VertexEdgeAndFaceLandings)
+{
+	const std::vector<Vec3> v { Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0.5, 0.5, 1) };
+	const Vec3              n(0, 0, -1);
+	auto                    pick = [&](std::vector<double> d, int maxPoints) { return planeContactVertices(d, v, n, 1e-3, maxPoints); };
+	EXPECT_EQ(pick({ 0.0, 0.1, 0.2, 0.1, 1 }, 3).size(), 1u);          // vertex landing
+	EXPECT_EQ(pick({ 0.0, 0.0, 0.2, 0.1, 1 }, 3).size(), 2u);          // edge
+	EXPECT_EQ(pick({ 0.0, 0.0, 0.0, 0.0, 1 }, 0).size(), 4u);          // face, all vertices
+	const std::vector<int> three = pick({ 0.0, 0.0, 0.0, 0.0, 1 }, 3); // face, 3 spanning vertices
+	ASSERT_EQ(three.size(), 3u);
+	EXPECT_TRUE(pick({ 0.1, 0.1, 0.1, 0.1, 1 }, 3).empty()); // beyond the alert distance
+	// the previous choice is kept when still valid
+	EXPECT_EQ(planeContactVertices({ 0.0, 0.0, 0.0, 0.0, 1 }, v, n, 1e-3, 3, { 3, 1, 2 }), (std::vector<int> { 3, 1, 2 }));
+}
+
+TEST(MassProperties, UnitCubeAndRotatedBox)
+{
+	std::vector<Vec3> cube;
+	for (int k = 0; k < 8; ++k) cube.emplace_back(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+	const std::vector<std::vector<int>> faces { { 0, 4, 6, 2 }, { 1, 3, 7, 5 }, { 0, 1, 5, 4 }, { 2, 6, 7, 3 }, { 0, 2, 3, 1 }, { 4, 5, 7, 6 } };
+	const MassProperties                mp = massProperties(cube, faces);
+	EXPECT_NEAR(mp.volume, 1, 1e-15);
+	EXPECT_NEAR((mp.centroid - Vec3(0.5, 0.5, 0.5)).norm(), 0, 1e-15);
+	for (int k = 0; k < 3; ++k) EXPECT_NEAR(mp.principalMoments[k], 1.0 / 6, 1e-15);
+	// a 1 × 2 × 3 box: moments (4+9)/12, (1+9)/12, (1+4)/12 times the volume 6
+	std::vector<Vec3> box;
+	for (const Vec3& p : cube) box.push_back(Vec3(p[0], 2 * p[1], 3 * p[2]));
+	const MassProperties b = massProperties(box, faces);
+	EXPECT_NEAR(b.principalMoments[0], 6 * 5.0 / 12, 1e-13);
+	EXPECT_NEAR(b.principalMoments[1], 6 * 10.0 / 12, 1e-13);
+	EXPECT_NEAR(b.principalMoments[2], 6 * 13.0 / 12, 1e-13);
+	// local vertices map back to the world ones
+	for (size_t k = 0; k < box.size(); ++k) EXPECT_NEAR((b.centroid + b.orientation * b.localVertices[k] - box[k]).norm(), 0, 1e-14);
+}
+
+TEST(Nlgs, TwoBlocksStackedOnAFixedBaseCarryTheirWeight)
+{
+	using namespace bcm::solver;
+	// bodies: 0 fixed base, 1 and 2 unit masses on a vertical line, points of unit lever arm 0 (pure translation)
+	std::vector<BodyDofs> bodies(3);
+	for (auto& b : bodies) {
+		b.v.setZero();
+		b.w.setZero();
+		b.invMass.setZero();
+		b.invInertia.setZero();
+	}
+	for (int i = 1; i <= 2; ++i) {
+		bodies[i].invMass.setOnes();
+		bodies[i].v = Vec3(0, 0, -1); // free velocity after a gravity impulse of 1
+	}
+	std::vector<Point> pts(2);
+	for (int k = 0; k < 2; ++k) {
+		Point& p = pts[k];
+		p.a      = k;
+		p.b      = k + 1;
+		p.ra = p.rb = Vec3::Zero();
+		p.frame.col(0) = Vec3(0, 0, 1);
+		p.frame.col(1) = Vec3(1, 0, 0);
+		p.frame.col(2) = Vec3(0, 1, 0);
+		p.shift.setZero();
+		p.r.setZero();
+		p.law = Law::SignoriniCoulomb;
+		p.mu  = 0.5;
+		p.uRef = Vec3(0, 0, -1);
+		computeDelassus(bodies, p);
+	}
+	Settings s;
+	s.tolerance = 1e-14;
+	s.maxSweeps = 200;
+	const Report rep = solve(bodies, pts, s);
+	EXPECT_TRUE(rep.converged);
+	EXPECT_NEAR(pts[0].r[0], 2, 1e-12); // the base carries both blocks
+	EXPECT_NEAR(pts[1].r[0], 1, 1e-12);
+	EXPECT_NEAR(bodies[1].v.norm() + bodies[2].v.norm(), 0, 1e-12);
+}
