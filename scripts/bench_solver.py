@@ -19,6 +19,8 @@ parser.add_argument("--dt", type=float, default=2e-7)
 parser.add_argument("--tol", type=float, default=1e-4)
 parser.add_argument("--max-sweeps", type=int, default=1000)
 parser.add_argument("--velocity", type=float, default=6.0)
+parser.add_argument("--cases", nargs="+", default=["rest", "impact"], choices=["rest", "impact"])
+parser.add_argument("--warm", nargs="+", default=["on", "off"], choices=["on", "off"])
 args = parser.parse_args(sys.argv[1:])
 
 
@@ -40,7 +42,9 @@ def setup(n, speed, warm):
 print("%6s %8s %6s %8s %10s %10s %12s %12s %8s" % ("cells", "case", "warm", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "unconv"))
 for n in args.cells:
     for case, speed in (("rest", 0.0), ("impact", args.velocity)):
-        for warm in (True, False):
+        if case not in args.cases:
+            continue
+        for warm in (w == "on" for w in args.warm):
             setup(n, speed, warm)
             s = O.engines[-1]
             sweeps = []

@@ -11,14 +11,16 @@ namespace law {
 		const Vec2 inside = -S.ldlt().solve(d);
 		if (inside.squaredNorm() <= radius * radius) return inside;
 		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
-		Eigen::SelfAdjointEigenSolver<Mat2> eig(S);
-		const Vec2                          s = eig.eigenvalues();
-		const Vec2                          e = eig.eigenvectors().transpose() * d;
-		double                              lambda = 0;
+		Eigen::SelfAdjointEigenSolver<Mat2> eig;
+		eig.computeDirect(S);
+		const Vec2 s = eig.eigenvalues();
+		const Vec2 e = eig.eigenvectors().transpose() * d;
+		// |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, where φ < 0; from there Newton
+		// on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically
+		double lambda = std::max(0., d.norm() / radius - s.maxCoeff());
 		for (int it = 0; it < 100; ++it) {
 			const double a = e[0] / (s[0] + lambda), b = e[1] / (s[1] + lambda);
 			const double norm = std::sqrt(a * a + b * b);
-			// φ(λ) = 1/|x| - 1/radius is concave and increasing: Newton from λ = 0 converges monotonically
 			const double phi  = 1 / norm - 1 / radius;
 			const double dphi = (a * a / (s[0] + lambda) + b * b / (s[1] + lambda)) / (norm * norm * norm);
 			const double step = phi / dphi;
