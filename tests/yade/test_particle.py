@@ -35,7 +35,13 @@ class Volumes(unittest.TestCase):
                 yade_volume = math.fsum(O.bodies[i].shape.GetVolume() for i in p.cell_ids)
                 self.assertLess(abs(yade_volume / ICOSAHEDRON_VOLUME - 1), 1e-10, (n, seed))
                 for i in p.cell_ids:
-                    self.assertGreater(O.bodies[i].shape.GetVolume(), 0)
+                    b = O.bodies[i]
+                    self.assertGreater(b.shape.GetVolume(), 0)
+                    # our deterministic mass properties agree with YADE's own routine
+                    self.assertAlmostEqual(b.state.mass / (2500 * b.shape.GetVolume()), 1, delta=1e-10)
+                    yade_inertia = b.shape.GetInertia() * 2500
+                    for k in range(3):
+                        self.assertAlmostEqual(b.state.inertia[k] / yade_inertia[k], 1, delta=1e-10)
                 self.assertAlmostEqual(p.mass / (2500 * ICOSAHEDRON_VOLUME), 1, delta=1e-10)
 
 
