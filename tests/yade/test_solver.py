@@ -208,6 +208,36 @@ class FreeFlight(unittest.TestCase):
         self.assertLess((L - L0).norm(), 1e-12 * L0.norm())
 
 
+class PrescribedMotion(unittest.TestCase):
+    def test_blocked_dofs_keep_their_velocity(self):
+        O.reset()
+        b = O.bodies[bcm.build_cells([cube(1e-3)]).cell_ids[0]]
+        b.state.blockedDOFs = "xXYZ"
+        b.state.vel = Vector3(0.1, 0, 0)
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0))
+        O.dt = 1e-5
+        F = Vector3(1e-3, 2e-3, 0)
+        O.forces.setPermF(b.id, F)
+        O.forces.setPermT(b.id, Vector3(1e-6, 0, 0))
+        for _ in range(10):
+            O.step()
+        self.assertEqual(b.state.vel[0], 0.1)  # blocked: prescribed velocity, force ignored
+        self.assertAlmostEqual(b.state.vel[1] / (10 * O.dt * F[1] / b.state.mass), 1, delta=1e-12)
+        self.assertEqual(b.state.angVel.norm(), 0.0)
+
+    def test_non_dynamic_body_is_not_moved_by_contacts(self):
+        O.reset()
+        p = bcm.build_cells([cube(1e-3), cube(1e-3, (1e-3, 0, 0))])
+        base = O.bodies[p.cell_ids[0]]
+        base.dynamic = False
+        O.engines = bcm.scene.engines(gravity=(0, 0, -G))
+        O.dt = 1e-5
+        pos = Vector3(base.state.pos)
+        for _ in range(10):
+            O.step()
+        self.assertEqual(base.state.pos, pos)
+
+
 class ImpactOfAParticle(unittest.TestCase):
     def drop(self):
         O.reset()
