@@ -45,23 +45,11 @@ namespace solver {
 		B.w += B.invInertia * p.rb.cross(P);
 	}
 
-	Report solve(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings)
-	{
-		Report rep;
-		for (const Point& p : points)
-			if (p.r.squaredNorm() > 0) applyImpulse(bodies, p, p.r);
-		if (points.empty()) return rep;
-		std::vector<size_t> order(points.size());
-		std::iota(order.begin(), order.end(), 0);
-		if (settings.baseOrder.size() == points.size()) order = settings.baseOrder;
-		std::mt19937 rng(settings.seed);
-		rep.converged   = false;
-		double velocity = 0;
-		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
-		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
-			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
-			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
-			double     change = 0, size = 0;
+	namespace {
+		// One Gauss–Seidel sweep; returns the sweep's convergence measure (numerator, denominator).
+		std::pair<double, double> sweepOnce(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, bool backward, const Settings& settings)
+		{
+			double change = 0, size = 0;
 			for (size_t k = 0; k < order.size(); ++k) {
 				Point&     p = points[order[backward ? order.size() - 1 - k : k]];
 				const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
@@ -75,6 +63,83 @@ namespace solver {
 					size += p.r.squaredNorm();
 				} else change += (p.W * dr).squaredNorm();
 			}
+			return { change, size };
+		}
+
+		// Anderson acceleration (type II) of the fixed point r = G(r), G one sweep: the next iterate combines
+		// the last `depth` sweep results so as to minimise the combined residual G(r) - r.
+		class Anderson {
+		public:
+			explicit Anderson(size_t depth) : depth(depth) {}
+			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate.
+			Eigen::VectorXd next(const Eigen::VectorXd& x, const Eigen::VectorXd& g)
+			{
+				const Eigen::VectorXd f = g - x;
+				if (hasLast) {
+					dF.push_back(f - lastF);
+					dG.push_back(g - lastG);
+					if (dF.size() > depth) {
+						dF.erase(dF.begin());
+						dG.erase(dG.begin());
+					}
+				}
+				lastF   = f;
+				lastG   = g;
+				hasLast = true;
+				if (dF.empty()) return g;
+				const Eigen::Index m = Eigen::Index(dF.size());
+				Eigen::MatrixXd    A(f.size(), m);
+				for (Eigen::Index j = 0; j < m; ++j) A.col(j) = dF[j];
+				const Eigen::VectorXd gamma = A.colPivHouseholderQr().solve(f);
+				if (!gamma.allFinite()) return g;
+				Eigen::VectorXd out = g;
+				for (Eigen::Index j = 0; j < m; ++j) out -= gamma[j] * dG[j];
+				return out;
+			}
+			void restart()
+			{
+				dF.clear();
+				dG.clear();
+				hasLast = false;
+			}
+
+		private:
+			size_t                       depth;
+			std::vector<Eigen::VectorXd> dF, dG;
+			Eigen::VectorXd              lastF, lastG;
+			bool                         hasLast = false;
+		};
+
+		Eigen::VectorXd gather(const std::vector<Point>& points)
+		{
+			Eigen::VectorXd x(3 * points.size());
+			for (size_t k = 0; k < points.size(); ++k) x.segment<3>(3 * k) = points[k].r;
+			return x;
+		}
+	}
+
+	Report solve(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings)
+	{
+		Report rep;
+		const std::vector<BodyDofs> free = bodies; // velocities without impulses, to re-apply accelerated ones
+		for (const Point& p : points)
+			if (p.r.squaredNorm() > 0) applyImpulse(bodies, p, p.r);
+		if (points.empty()) return rep;
+		std::vector<size_t> order(points.size());
+		std::iota(order.begin(), order.end(), 0);
+		if (settings.baseOrder.size() == points.size()) order = settings.baseOrder;
+		std::mt19937 rng(settings.seed);
+		rep.converged   = false;
+		double velocity = 0;
+		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
+		Anderson        anderson(size_t(std::max(0, settings.andersonDepth)));
+		Eigen::VectorXd x;
+		double          lastResidual = 1e300;
+		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
+			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
+			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
+			if (settings.andersonDepth > 0) x = gather(points);
+			auto [change, size] = sweepOnce(bodies, points, order, backward, settings);
 			if (settings.measure == Measure::Velocity) size = velocity;
 			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
@@ -82,6 +147,17 @@ namespace solver {
 			if (rep.residual <= settings.tolerance) {
 				rep.converged = true;
 				break;
+			}
+			if (settings.andersonDepth > 0 && sweep + 1 < settings.maxSweeps) { // the last iterate stays a sweep's (feasible)
+				// an increasing residual means the combination misleads: start the memory afresh
+				if (rep.residual > lastResidual) anderson.restart();
+				lastResidual              = rep.residual;
+				const Eigen::VectorXd nxt = anderson.next(x, gather(points));
+				bodies                    = free;
+				for (size_t k = 0; k < points.size(); ++k) {
+					points[k].r = nxt.segment<3>(3 * k);
+					applyImpulse(bodies, points[k], points[k].r);
+				}
 			}
 		}
 		return rep;

@@ -52,6 +52,7 @@ namespace solver {
 		double     relaxation = 1;    // r ← r + ω (r_local − r)
 		unsigned   seed       = 0;    // for SweepOrder::Random
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
+		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 	};
 
 	struct Report {

@@ -255,6 +255,7 @@ void MoreauJeanSolver::action()
 	set.tolerance  = tolerance;
 	set.maxSweeps  = maxSweeps;
 	set.relaxation = relaxation;
+	set.andersonDepth = andersonDepth;
 	set.measure    = convergence == "impulse" ? bcm::solver::Measure::Impulse : bcm::solver::Measure::Velocity;
 	{
 		Real fastest = 0;

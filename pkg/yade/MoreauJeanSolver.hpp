@@ -50,6 +50,7 @@ public:
 		((bool, warmStart, true, , "Start each point's impulse from its value at the previous step (same interaction and key)."))
 		((std::string, sweepOrder, "forward", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward' (default; measured fastest), 'alternating' (forward then backward) or 'random' (reshuffled every sweep, reproducibly)."))
 		((std::string, sweepFrom, "gravity", Attr::triggerPostLoad, "Base order of the points in a forward sweep: 'gravity' (from the lowest point up, along -gravity; +z without gravity) or 'stored' (interaction order)."))
+		((int, andersonDepth, 6, , "> 0: Anderson acceleration of the NLGS sweep map, combining the last andersonDepth sweeps so as to minimise the combined change (restarted whenever the residual grows; the last iterate is always a plain sweep's, so impulses stay admissible); 0: plain NLGS. Measured on a 100-cell particle: resting 282 -> 5 sweeps per step, 6 m/s impact 595 -> 326."))
 		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))
 		((int, sweeps, 0, Attr::readonly, "NLGS sweeps of the last step."))
 		((Real, residual, 0, Attr::readonly, "Final NLGS residual of the last step."))

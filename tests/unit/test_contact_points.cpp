@@ -109,3 +109,56 @@ TEST(Nlgs, TwoBlocksStackedOnAFixedBaseCarryTheirWeight)
 	EXPECT_NEAR(pts[1].r[0], 1, 1e-12);
 	EXPECT_NEAR(bodies[1].v.norm() + bodies[2].v.norm(), 0, 1e-12);
 }
+
+namespace {
+// A vertical chain of n unit masses on a fixed base, linked by cohesive points, all given a free
+// velocity -1 (one gravity impulse): the links must carry n, n-1, ..., 1.
+std::vector<bcm::solver::Point> chain(std::vector<bcm::solver::BodyDofs>& bodies, int n)
+{
+	using namespace bcm::solver;
+	bodies.assign(n + 1, BodyDofs());
+	for (int i = 0; i <= n; ++i) {
+		bodies[i].w.setZero();
+		bodies[i].invInertia.setZero();
+		bodies[i].invMass = i == 0 ? Vec3::Zero() : Vec3::Ones();
+		bodies[i].v       = i == 0 ? Vec3::Zero() : Vec3(0, 0, -1);
+	}
+	std::vector<Point> pts(n);
+	for (int k = 0; k < n; ++k) {
+		Point& p = pts[k];
+		p.a      = k;
+		p.b      = k + 1;
+		p.ra = p.rb = Vec3::Zero();
+		p.frame << 0, 1, 0, 0, 0, 1, 1, 0, 0; // columns: normal z, tangents x, y
+		p.shift.setZero();
+		p.r.setZero();
+		p.law        = Law::Cohesive;
+		p.tensionCap = p.shearCap = 100;
+		p.mu                      = 0;
+		p.uRef                    = Vec3(0, 0, -1);
+		computeDelassus(bodies, p);
+	}
+	return pts;
+}
+}
+
+TEST(Nlgs, AndersonAccelerationReachesTheSameSolutionInFewerSweeps)
+{
+	using namespace bcm::solver;
+	Settings s;
+	s.tolerance = 1e-12;
+	s.maxSweeps = 20000;
+	std::vector<BodyDofs> plainBodies, fastBodies;
+	auto                  plain = chain(plainBodies, 20), fast = chain(fastBodies, 20);
+	s.andersonDepth = 0;
+	const Report a  = solve(plainBodies, plain, s);
+	s.andersonDepth = 6;
+	const Report b  = solve(fastBodies, fast, s);
+	ASSERT_TRUE(a.converged);
+	ASSERT_TRUE(b.converged);
+	for (int k = 0; k < 20; ++k) {
+		EXPECT_NEAR(plain[k].r[0], 20 - k, 1e-8);
+		EXPECT_NEAR(fast[k].r[0], 20 - k, 1e-8);
+	}
+	EXPECT_LT(b.sweeps * 5, a.sweeps) << "plain " << a.sweeps << " accelerated " << b.sweeps;
+}
