@@ -18,6 +18,7 @@ parser.add_argument("--seed", type=int, default=0, help="tessellation and orient
 parser.add_argument("--velocity", type=float, default=6.0, help="impact speed [m/s] (default 6)")
 parser.add_argument("--steps", type=int, default=40, help="steps to run from first contact (default 40)")
 parser.add_argument("--dt", type=float, default=2e-7, help="time step = collision duration [s] (default 2e-7)")
+parser.add_argument("--vtk", metavar="DIR", help="write ParaView snapshots every 10 steps into DIR (open DIR/run.pvd)")
 args = parser.parse_args(sys.argv[1:])
 bcm.checks.positive("--velocity", args.velocity)
 bcm.checks.positive("--dt", args.dt)
@@ -38,14 +39,21 @@ KE0 = bcm.scene.kinetic_energy()
 print(p)
 print("  interfaces %d (%.2f per cell), s^T = %.6g m^2, built in %.2f s" % (len(p.interfaces), p.mean_neighbours, p.total_interface_area, time.perf_counter() - t0))
 solver = O.engines[-1]
+fragments = bcm.Fragments(p)
+vtk = bcm.VTKWriter(p, args.vtk, fragments) if args.vtk else None
+if vtk:
+    vtk.write()
 t1 = time.perf_counter()
 for k in range(args.steps):
     O.step()
+    if vtk and ((k + 1) % 10 == 0 or k + 1 == args.steps):
+        vtk.write()
     if (k + 1) % 10 == 0 or k + 1 == args.steps:
         sys.stderr.write("  step %4d/%d: %3d interfaces failed, %4d sweeps, %.1f s\n" % (k + 1, args.steps, solver.nFailed, solver.sweeps, time.perf_counter() - t1))
 budget = bcm.scene.energy_budget(KE0)
 print("after %d steps (%.3g s simulated, %.1f s wall):" % (args.steps, args.steps * args.dt, time.perf_counter() - t1))
 print("  failed interfaces     %d of %d, damage D_w = s/s^T = %.4f" % (solver.nFailed, len(p.interfaces), solver.failedArea / p.total_interface_area))
+print("  fragments             N_f = %d, largest %.1f %% of the mass" % (fragments.update(), 100 * fragments.largest_fraction()))
 print("  fracture energy       %.6g J stored in the interfaces when they failed; paper's W_f = s G_f = %.6g J" % (budget["fracture"], solver.paperFractureEnergy))
 print("  NLGS                  %.0f sweeps/step on %d points, %d steps unconverged (tolerance %g)" % (solver.totalSweeps / args.steps, solver.nPoints, solver.unconvergedSteps, solver.tolerance))
 print("  energy [J]            initial kinetic %.6g" % KE0)

@@ -21,3 +21,4 @@ from .neper import TessFormatError, read_tess  # noqa: E402,F401
 from .particle import Interface, Particle, build_cells, build_particle, random_orientation  # noqa: E402,F401
 from . import scene  # noqa: E402,F401
 from .fragments import Fragment, Fragments  # noqa: E402,F401
+from .vtk import VTKWriter  # noqa: E402,F401
