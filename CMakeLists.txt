@@ -104,6 +104,7 @@ add_library(bcm_core STATIC
   pkg/law/InterfaceLaw.cpp
   pkg/geometry/ContactPoints.cpp
   pkg/geometry/MassProperties.cpp
+  pkg/geometry/CellPairContact.cpp
   pkg/solver/Nlgs.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)

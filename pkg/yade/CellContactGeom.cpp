@@ -1,5 +1,5 @@
 #include "CellContactGeom.hpp"
 
 namespace yade {
-YADE_PLUGIN((CellContactGeom)(BondedInterfaceGeom)(CellPlaneGeom));
+YADE_PLUGIN((CellContactGeom)(BondedInterfaceGeom)(CellCellGeom)(CellPlaneGeom));
 }

@@ -62,6 +62,23 @@ public:
 };
 REGISTER_SERIALIZABLE(BondedInterfaceGeom);
 
+class CellCellGeom : public CellContactGeom {
+public:
+	virtual ~CellCellGeom() {};
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(CellCellGeom, CellContactGeom,
+		"Contact between two cells that share no interface (they belong to different fragments), by the common-plane rule: "
+		"normal of the separating axis of largest separation, points at the overlap of the two cells' support features "
+		"(1 point for a vertex, 2 for an edge, the overlap polygon's vertices for a face).",
+		((Real, separation, 0, Attr::readonly, "Signed distance between the two cells' support planes [m] (negative: overlap)."))
+		,
+		/* ctor */ createIndex();
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(CellCellGeom, CellContactGeom);
+};
+REGISTER_SERIALIZABLE(CellCellGeom);
+
 class CellPlaneGeom : public CellContactGeom {
 public:
 	virtual ~CellPlaneGeom() {};

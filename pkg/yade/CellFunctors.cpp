@@ -1,4 +1,6 @@
 #include "CellFunctors.hpp"
+#include "MoreauJeanSolver.hpp"
+#include "geometry/CellPairContact.hpp"
 #include "geometry/ContactPoints.hpp"
 #include <core/Scene.hpp>
 #include <limits>
@@ -29,11 +31,80 @@ void Bo1_Polyhedra_SweptAabb::go(const shared_ptr<Shape>& shape, shared_ptr<Boun
 	box.max             = se3.position + hi + Vector3r::Constant(travel);
 }
 
-bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
-        const shared_ptr<Shape>&, const shared_ptr<Shape>&, const State& st1, const State& st2, const Vector3r&, const bool&, const shared_ptr<Interaction>& I)
+const std::vector<int>& Ig2_Polyhedra_Polyhedra_CellContactGeom::fragmentLabels() const
 {
-	auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get());
-	if (!g) return false; // cells without an interface: contact detection between fragments is not part of this functor yet
+	static const std::vector<int> none;
+	for (const auto& e : scene->engines)
+		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e.get())) return solver->fragmentOf;
+	return none;
+}
+
+bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const
+{
+	bcm::geometry::ConvexShape A, B;
+	Real                       reach1 = 0, reach2 = 0, size = 0;
+	for (const auto* pair : { &a, &b }) {
+		const State&                 st = pair == &a ? st1 : st2;
+		bcm::geometry::ConvexShape&  s  = pair == &a ? A : B;
+		Real&                        reach = pair == &a ? reach1 : reach2;
+		for (const Vector3r& v : pair->v) {
+			s.vertices.push_back(st.pos + st.ori * v);
+			reach = std::max(reach, v.norm());
+		}
+		const std::vector<int> tri = const_cast<Polyhedra*>(pair)->GetSurfaceTriangulation();
+		for (size_t k = 0; k + 2 < tri.size(); k += 3) s.triangles.push_back({ tri[k], tri[k + 1], tri[k + 2] });
+		size = std::max(size, reach);
+	}
+	const Real speed = (st2.vel - st1.vel).norm() + st1.angVel.norm() * reach1 + st2.angVel.norm() * reach2;
+	const Real alert = std::max(alertDistance > 0 ? alertDistance : alertSteps * scene->dt * speed, 1e-8 * size);
+	const bool     hasHint = !g.points1.empty();
+	const Vector3r hint    = g.normal;
+	const auto     c       = bcm::geometry::cellPairContact(A, B, alert, hasHint ? &hint : nullptr);
+	g.points1.clear();
+	g.points2.clear();
+	g.weights.clear();
+	g.keys.clear();
+	if (auto* cc = dynamic_cast<CellCellGeom*>(&g)) cc->separation = c.separation;
+	if (!c.touching) return false;
+	g.normal  = c.normal;
+	g.tangent = bcm::geometry::someTangent(c.normal);
+	for (size_t k = 0; k < c.pointsA.size(); ++k) {
+		g.points1.push_back(c.pointsA[k]);
+		g.points2.push_back(c.pointsB[k]);
+		g.weights.push_back(1);
+		g.keys.push_back(keyOffset + int(k));
+	}
+	return true;
+}
+
+bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
+        const shared_ptr<Shape>& s1, const shared_ptr<Shape>& s2, const State& st1, const State& st2, const Vector3r&, const bool& force, const shared_ptr<Interaction>& I)
+{
+	const auto& a = static_cast<const Polyhedra&>(*s1);
+	const auto& b = static_cast<const Polyhedra&>(*s2);
+	if (auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get())) {
+		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
+		if (phys && phys->failed) {
+			// a failed interface is an ordinary contact of its two cells; it stays an interaction (points may be none)
+			detect(a, b, st1, st2, *g, 1000);
+			return true;
+		}
+		return updateInterface(*g, st1, st2);
+	}
+	const std::vector<int>& label = fragmentLabels();
+	const auto              id1 = I->getId1(), id2 = I->getId2();
+	if (size_t(std::max(id1, id2)) < label.size() && label[id1] >= 0 && label[id1] == label[id2]) return false; // same intact fragment
+	shared_ptr<CellCellGeom> g = YADE_PTR_DYN_CAST<CellCellGeom>(I->geom);
+	const bool               fresh = !g;
+	if (fresh) g = shared_ptr<CellCellGeom>(new CellCellGeom);
+	if (!detect(a, b, st1, st2, *g, 0) && !force) return false;
+	if (fresh) I->geom = g;
+	return true;
+}
+
+bool Ig2_Polyhedra_Polyhedra_CellContactGeom::updateInterface(BondedInterfaceGeom& geom, const State& st1, const State& st2) const
+{
+	BondedInterfaceGeom* g = &geom;
 	if (g->local1.empty()) {
 		if (pointsPerInterface < 3)
 			throw std::invalid_argument("Ig2_Polyhedra_Polyhedra_CellContactGeom.pointsPerInterface = " + std::to_string(pointsPerInterface) + " is invalid: must be >= 3");

@@ -38,14 +38,30 @@ public:
 	}
 	FUNCTOR2D(Polyhedra, Polyhedra);
 	DEFINE_FUNCTOR_ORDER_2D(Polyhedra, Polyhedra);
+
+private:
+	// Common-plane contact of two cells into g's generic fields; false if they are farther than the alert distance.
+	bool detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const;
+	// The solver's fragment labels (empty if there is none in O.engines).
+	const std::vector<int>& fragmentLabels() const;
+	// Moves an intact interface's material points with the cells (placing them on first use).
+	bool updateInterface(BondedInterfaceGeom& g, const State& st1, const State& st2) const;
+
+public:
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS(Ig2_Polyhedra_Polyhedra_CellContactGeom, IGeomFunctor,
 		"Contact points of two cells joined by a cohesive interface (:yref:`BondedInterfaceGeom`): on first use it places "
 		":yref:`pointsPerInterface<Ig2_Polyhedra_Polyhedra_CellContactGeom.pointsPerInterface>` material points with equal "
 		"area shares on the interface polygon's inertia ellipse (they reproduce its area, centroid and second moment, so "
 		"the interface resists relative rotation) and attaches them to both cells; every step it moves them with the cells. "
-		"Pairs of cells without an interface get no contact here.",
+		"Once an interface has failed, and for two cells of different fragments that never shared one, the contact points come "
+		"from the common-plane rule (:yref:`CellCellGeom`: separating axis of largest separation among the face normals and "
+		"edge cross products, overlap of the support features); two cells of the same intact fragment get none (their "
+		"vertex and edge contacts of the tessellation are not interfaces, MODEL.md §1). Fragments are those of "
+		":yref:`MoreauJeanSolver.fragmentOf`. Alert distance as for planes.",
 		((int, pointsPerInterface, 3, , "Contact points per interface (>= 3)."))
+		((Real, alertDistance, 0, , "Fixed alert distance between cells [m]; 0: automatic, alertSteps × dt × the largest relative speed of their vertices."))
+		((Real, alertSteps, 2, , "Automatic alert distance in steps of relative motion."))
 	);
 	// clang-format on
 };

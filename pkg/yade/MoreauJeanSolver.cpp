@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -400,6 +401,32 @@ void MoreauJeanSolver::action()
 		E.kinetic += kineticEnergy(after, st.vel, st.angVel);
 	}
 	if (scene->trackEnergy) addEnergies(E);
+	if (nFailedLastStep > 0 || fragmentOf.size() != nb) updateFragments();
+}
+
+void MoreauJeanSolver::updateFragments()
+{
+	const size_t     nb = scene->bodies->size();
+	std::vector<int> parent(nb);
+	std::iota(parent.begin(), parent.end(), 0);
+	std::function<int(int)> find = [&](int i) { return parent[i] == i ? i : (parent[i] = find(parent[i])); };
+	std::vector<bool>       cell(nb, false);
+	for (const auto& I : *scene->interactions) {
+		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
+		if (!phys) continue;
+		cell[I->getId1()] = cell[I->getId2()] = true;
+		if (phys->failed) continue;
+		const int a = find(I->getId1()), b = find(I->getId2());
+		if (a != b) parent[std::max(a, b)] = std::min(a, b);
+	}
+	fragmentOf.assign(nb, -1);
+	std::map<int, int> rank;
+	for (size_t i = 0; i < nb; ++i)
+		if (cell[i]) {
+			const int r = find(int(i));
+			if (!rank.count(r)) rank[r] = int(rank.size());
+			fragmentOf[i] = rank[r];
+		}
 }
 
 void MoreauJeanSolver::addEnergies(const StepEnergy& e)

@@ -11,6 +11,7 @@ public:
 	void postLoad(MoreauJeanSolver&);
 
 	void validate() const; // throws std::invalid_argument naming the first setting out of range
+	void updateFragments(); // fragmentOf from the intact interfaces
 
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping
@@ -68,6 +69,7 @@ public:
 		((int, nFailedLastStep, 0, Attr::readonly, "Interfaces that failed in the last step."))
 		((Real, failedArea, 0, Attr::readonly, "Total area of failed interfaces s [m²]."))
 		((Real, paperFractureEnergy, 0, Attr::readonly, "Σ s·G_f over failed interfaces (G_fn or G_ft after the failure mode) [J]: W_f as the paper defines it."))
+		((std::vector<int>, fragmentOf, , Attr::readonly, "Fragment label of each body id (-1: not a cell joined by interfaces): connected components through intact interfaces, labelled by their smallest body id's rank; recomputed on steps where interfaces fail."))
 		((Real, maxPenetration, 0, Attr::readonly, "Largest penetration of a cohesionless point seen at the start of a step [m]."))
 		((int, kineticIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, gravIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		((int, forceIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, storedIx, -1, Attr::hidden | Attr::noSave, "energy index"))

@@ -1,3 +1,4 @@
+#include "geometry/CellPairContact.hpp"
 #include "geometry/ContactPoints.hpp"
 #include "geometry/MassProperties.hpp"
 #include "solver/Nlgs.hpp"
@@ -161,4 +162,52 @@ TEST(Nlgs, AndersonAccelerationReachesTheSameSolutionInFewerSweeps)
 		EXPECT_NEAR(fast[k].r[0], 20 - k, 1e-8);
 	}
 	EXPECT_LT(b.sweeps * 5, a.sweeps) << "plain " << a.sweeps << " accelerated " << b.sweeps;
+}
+
+namespace {
+ConvexShape cubeShape(const Vec3& origin, double a, const Eigen::Matrix3d& R = Eigen::Matrix3d::Identity())
+{
+	ConvexShape s;
+	const Vec3  c = origin + Vec3::Constant(a / 2);
+	for (int k = 0; k < 8; ++k) s.vertices.push_back(c + R * (Vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1) * a - Vec3::Constant(a / 2)));
+	const int quads[6][4] = { { 0, 4, 6, 2 }, { 1, 3, 7, 5 }, { 0, 1, 5, 4 }, { 2, 6, 7, 3 }, { 0, 2, 3, 1 }, { 4, 5, 7, 6 } };
+	for (const auto& q : quads) {
+		s.triangles.push_back({ q[0], q[1], q[2] });
+		s.triangles.push_back({ q[0], q[2], q[3] });
+	}
+	return s;
+}
+}
+
+TEST(CellPairContact, FaceEdgeAndVertexLandings)
+{
+	const ConvexShape A = cubeShape(Vec3(0, 0, 0), 1);
+	// face to face, 0.01 apart, B shifted sideways by half a side: the overlap is a 0.5 × 1 rectangle
+	PairContact c = cellPairContact(A, cubeShape(Vec3(0.5, 0, 1.01), 1), 0.05);
+	ASSERT_TRUE(c.touching);
+	EXPECT_NEAR((c.normal - Vec3(0, 0, 1)).norm(), 0, 1e-12);
+	EXPECT_NEAR(c.separation, 0.01, 1e-12);
+	EXPECT_EQ(c.pointsA.size(), 4u);
+	for (size_t k = 0; k < c.pointsA.size(); ++k) EXPECT_NEAR((c.pointsB[k] - c.pointsA[k]).dot(c.normal), 0.01, 1e-12);
+	// edge on face: B turned 45° about x, its lowest edge 0.01 above A's top face
+	const Eigen::Matrix3d Rx = Eigen::AngleAxisd(M_PI / 4, Vec3::UnitX()).toRotationMatrix();
+	const double          h  = std::sqrt(0.5);
+	c                        = cellPairContact(A, cubeShape(Vec3(0, 0.5 - 0.5, 1.01 + h - 0.5), 1, Rx), 0.05);
+	ASSERT_TRUE(c.touching);
+	EXPECT_EQ(c.pointsA.size(), 2u);
+	EXPECT_NEAR(c.separation, 0.01, 1e-9);
+	// vertex on face: B turned so that one corner points down
+	const Eigen::Matrix3d Rv = (Eigen::AngleAxisd(std::atan(std::sqrt(2.0)), Vec3(1, -1, 0).normalized()) ).toRotationMatrix();
+	ConvexShape           V  = cubeShape(Vec3(0, 0, 0), 1, Rv);
+	double                low = 1e9;
+	for (const Vec3& v : V.vertices) low = std::min(low, v.z());
+	for (Vec3& v : V.vertices) v += Vec3(0, 0, 1.01 - low);
+	c = cellPairContact(A, V, 0.05);
+	ASSERT_TRUE(c.touching);
+	EXPECT_EQ(c.pointsA.size(), 1u);
+	EXPECT_NEAR(c.separation, 0.01, 1e-9);
+	// apart: nothing
+	EXPECT_FALSE(cellPairContact(A, cubeShape(Vec3(0, 0, 1.2), 1), 0.05).touching);
+	// a corner beside the face, not above it: no ghost contact
+	EXPECT_FALSE(cellPairContact(A, cubeShape(Vec3(1.2, 0, 1.01), 1), 0.05).touching);
 }

@@ -1,0 +1,313 @@
+#include "CellPairContact.hpp"
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+namespace bcm {
+namespace geometry {
+
+	namespace {
+		using Vec2 = Eigen::Vector2d;
+
+		double separationAlong(const ConvexShape& A, const ConvexShape& B, const Vec3& n)
+		{
+			double maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
+			for (const Vec3& v : A.vertices) maxA = std::max(maxA, n.dot(v));
+			for (const Vec3& v : B.vertices) minB = std::min(minB, n.dot(v));
+			return minB - maxA;
+		}
+
+		// Faces of a triangulated convex shape: triangles grouped by (nearly) equal normals, each face's normal
+		// computed from its own vertices (angle-sorted fan from its smallest vertex), and its true edges (the
+		// triangulation's diagonals, inside a face, are left out).  The result does not depend on how a face
+		// happens to be triangulated (YADE's triangulation is not reproducible run to run).
+		struct Faces {
+			std::vector<Vec3>                normals;
+			std::vector<std::pair<int, int>> edges;
+		};
+
+		Faces facesOf(const ConvexShape& s)
+		{
+			Faces                            out;
+			std::vector<int>                 faceOfTriangle(s.triangles.size(), -1);
+			std::vector<Vec3>                rough;
+			std::vector<std::set<int>>       members;
+			for (size_t t = 0; t < s.triangles.size(); ++t) {
+				const auto& tr = s.triangles[t];
+				const Vec3  n  = (s.vertices[tr[1]] - s.vertices[tr[0]]).cross(s.vertices[tr[2]] - s.vertices[tr[0]]).normalized();
+				int         f  = -1;
+				for (size_t k = 0; k < rough.size() && f < 0; ++k)
+					if (rough[k].dot(n) > 1 - 1e-10) f = int(k);
+				if (f < 0) {
+					f = int(rough.size());
+					rough.push_back(n);
+					members.emplace_back();
+				}
+				faceOfTriangle[t] = f;
+				for (int v : tr) members[f].insert(v);
+			}
+			for (size_t f = 0; f < rough.size(); ++f) {
+				std::vector<int> ids(members[f].begin(), members[f].end()); // ascending: canonical
+				Vec3             c = Vec3::Zero();
+				for (int v : ids) c += s.vertices[v];
+				c /= double(ids.size());
+				const Vec3 e1 = (s.vertices[ids[0]] - c).normalized(), e2 = rough[f].cross(e1);
+				std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) {
+					const Vec3 da = s.vertices[a] - c, db = s.vertices[b] - c;
+					return std::atan2(da.dot(e2), da.dot(e1)) < std::atan2(db.dot(e2), db.dot(e1));
+				});
+				Vec3 area = Vec3::Zero();
+				for (size_t k = 1; k + 1 < ids.size(); ++k) area += (s.vertices[ids[k]] - s.vertices[ids[0]]).cross(s.vertices[ids[k + 1]] - s.vertices[ids[0]]);
+				out.normals.push_back(area.norm() > 0 ? Vec3(area.normalized()) : rough[f]);
+			}
+			std::map<std::pair<int, int>, std::vector<int>> sides;
+			for (size_t t = 0; t < s.triangles.size(); ++t)
+				for (int k = 0; k < 3; ++k) {
+					const int a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
+					sides[{ std::min(a, b), std::max(a, b) }].push_back(faceOfTriangle[t]);
+				}
+			for (const auto& e : sides)
+				if (e.second.size() != 2 || e.second[0] != e.second[1]) out.edges.push_back(e.first);
+			return out;
+		}
+
+		double cross2(const Vec2& o, const Vec2& a, const Vec2& b) { return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x(); }
+
+		// Convex hull (counter-clockwise, no collinear points) of 2-D points; 1 or 2 points for a vertex or
+		// an edge.  Points closer than `tol` count as one; `eps` is the collinearity threshold (area).
+		std::vector<Vec2> hull2(std::vector<Vec2> p, double tol, double eps)
+		{
+			std::sort(p.begin(), p.end(), [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+			std::vector<Vec2> unique;
+			for (const Vec2& q : p) {
+				bool seen = false;
+				for (const Vec2& r : unique) seen |= (q - r).norm() <= tol;
+				if (!seen) unique.push_back(q);
+			}
+			if (unique.size() <= 2) return unique;
+			std::vector<Vec2> h(2 * unique.size());
+			size_t            k = 0;
+			for (size_t i = 0; i < unique.size(); ++i) { // lower hull
+				while (k >= 2 && cross2(h[k - 2], h[k - 1], unique[i]) <= eps) --k;
+				h[k++] = unique[i];
+			}
+			for (size_t i = unique.size() - 1, t = k + 1; i-- > 0;) { // upper hull
+				while (k >= t && cross2(h[k - 2], h[k - 1], unique[i]) <= eps) --k;
+				h[k++] = unique[i];
+			}
+			h.resize(k - 1);
+			return h;
+		}
+
+		bool inside(const std::vector<Vec2>& poly, const Vec2& q, double eps)
+		{
+			for (size_t k = 0; k < poly.size(); ++k)
+				if (cross2(poly[k], poly[(k + 1) % poly.size()], q) < -eps) return false;
+			return true;
+		}
+
+		// Part of segment [a, b] inside the convex polygon (Cyrus–Beck).
+		std::vector<Vec2> clipSegment(const Vec2& a, const Vec2& b, const std::vector<Vec2>& poly)
+		{
+			double t0 = 0, t1 = 1;
+			for (size_t k = 0; k < poly.size(); ++k) {
+				const Vec2   p = poly[k], q = poly[(k + 1) % poly.size()];
+				const double fa = cross2(p, q, a), fb = cross2(p, q, b);
+				if (fa < 0 && fb < 0) return {};
+				if (fa < 0) t0 = std::max(t0, fa / (fa - fb));
+				else if (fb < 0) t1 = std::min(t1, fa / (fa - fb));
+			}
+			if (t0 > t1) return {};
+			return { a + t0 * (b - a), a + t1 * (b - a) };
+		}
+
+		std::vector<Vec2> clipPolygon(std::vector<Vec2> subject, const std::vector<Vec2>& clip)
+		{
+			for (size_t k = 0; k < clip.size() && !subject.empty(); ++k) {
+				const Vec2        a = clip[k], b = clip[(k + 1) % clip.size()];
+				std::vector<Vec2> out;
+				for (size_t i = 0; i < subject.size(); ++i) {
+					const Vec2   p = subject[i], q = subject[(i + 1) % subject.size()];
+					const double dp = cross2(a, b, p), dq = cross2(a, b, q);
+					if (dp >= 0) out.push_back(p);
+					if ((dp >= 0) != (dq >= 0)) out.push_back(p + (q - p) * (dp / (dp - dq)));
+				}
+				subject = std::move(out);
+			}
+			return subject;
+		}
+
+		// Closest points of segments [a0,a1] and [b0,b1] in the plane: their midpoint if they cross.
+		Vec2 segmentsMeet(const Vec2& a0, const Vec2& a1, const Vec2& b0, const Vec2& b1)
+		{
+			const Vec2   d1 = a1 - a0, d2 = b1 - b0, r = a0 - b0;
+			const double den = d1.x() * d2.y() - d1.y() * d2.x();
+			if (std::abs(den) > 0) {
+				const double s = (d2.x() * r.y() - d2.y() * r.x()) / den, t = (d1.x() * r.y() - d1.y() * r.x()) / den;
+				if (s >= 0 && s <= 1 && t >= 0 && t <= 1) return a0 + s * d1;
+			}
+			// no crossing: the endpoint closest to the other segment
+			auto project = [](const Vec2& p, const Vec2& s0, const Vec2& s1) {
+				const Vec2   d = s1 - s0;
+				const double t = d.squaredNorm() > 0 ? std::clamp((p - s0).dot(d) / d.squaredNorm(), 0., 1.) : 0.;
+				return Vec2(s0 + t * d);
+			};
+			Vec2   best = a0;
+			double bd   = 1e300;
+			for (const Vec2& p : { a0, a1 }) {
+				const double d = (project(p, b0, b1) - p).norm();
+				if (d < bd) bd = d, best = p;
+			}
+			for (const Vec2& p : { b0, b1 }) {
+				const Vec2   q = project(p, a0, a1);
+				const double d = (q - p).norm();
+				if (d < bd) bd = d, best = q;
+			}
+			return best;
+		}
+
+		// Height (along the normal) of a support feature above the point q of the plane: the feature's
+		// plane for a face, linear along an edge, constant for a vertex.
+		struct Feature {
+			std::vector<Vec2>   hull;
+			std::vector<Vec3>   points2;  // (u, v, height) of the support vertices
+			double              height(const Vec2& q) const;
+		};
+
+		double Feature::height(const Vec2& q) const
+		{
+			if (points2.size() == 1) return points2[0][2];
+			if (hull.size() <= 2) { // an edge: interpolate between its two farthest points
+				size_t a = 0, b = 1;
+				double far = -1;
+				for (size_t i = 0; i < points2.size(); ++i)
+					for (size_t j = i + 1; j < points2.size(); ++j) {
+						const double d = (points2[i].head<2>() - points2[j].head<2>()).squaredNorm();
+						if (d > far) far = d, a = i, b = j;
+					}
+				const Vec2   d = points2[b].head<2>() - points2[a].head<2>();
+				const double t = d.squaredNorm() > 0 ? std::clamp((q - points2[a].head<2>()).dot(d) / d.squaredNorm(), 0., 1.) : 0.;
+				return points2[a][2] + t * (points2[b][2] - points2[a][2]);
+			}
+			// a face: least-squares plane h = c0 + c1 u + c2 v through the support vertices
+			Eigen::MatrixXd M(points2.size(), 3);
+			Eigen::VectorXd h(points2.size());
+			for (size_t i = 0; i < points2.size(); ++i) {
+				M.row(i) << 1, points2[i][0], points2[i][1];
+				h[i] = points2[i][2];
+			}
+			const Eigen::Vector3d c = M.colPivHouseholderQr().solve(h);
+			return c[0] + c[1] * q.x() + c[2] * q.y();
+		}
+	}
+
+	namespace {
+		// The same shape with vertices in lexicographic order and triangles sorted: every loop below then runs in
+		// an order that does not depend on how the shape's lists happen to be ordered (YADE's are not reproducible),
+		// so that ties between equivalent axes are broken the same way in every run.
+		ConvexShape canonical(const ConvexShape& s)
+		{
+			std::vector<int> order(s.vertices.size());
+			for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
+			std::sort(order.begin(), order.end(), [&](int a, int b) {
+				return std::lexicographical_compare(s.vertices[a].data(), s.vertices[a].data() + 3, s.vertices[b].data(), s.vertices[b].data() + 3);
+			});
+			std::vector<int> rank(order.size());
+			ConvexShape      c;
+			for (size_t k = 0; k < order.size(); ++k) {
+				rank[order[k]] = int(k);
+				c.vertices.push_back(s.vertices[order[k]]);
+			}
+			for (const auto& t : s.triangles) {
+				std::array<int, 3> r { rank[t[0]], rank[t[1]], rank[t[2]] };
+				std::rotate(r.begin(), std::min_element(r.begin(), r.end()), r.end());
+				c.triangles.push_back(r);
+			}
+			std::sort(c.triangles.begin(), c.triangles.end());
+			return c;
+		}
+	}
+
+	PairContact cellPairContact(const ConvexShape& shapeA, const ConvexShape& shapeB, double alert, const Vec3* hint)
+	{
+		const ConvexShape A = canonical(shapeA), B = canonical(shapeB);
+		PairContact       out;
+		Vec3        ca = Vec3::Zero(), cb = Vec3::Zero();
+		for (const Vec3& v : A.vertices) ca += v;
+		for (const Vec3& v : B.vertices) cb += v;
+		ca /= double(A.vertices.size());
+		cb /= double(B.vertices.size());
+		double size = 0;
+		for (const Vec3& v : A.vertices) size = std::max(size, (v - ca).norm());
+		for (const Vec3& v : B.vertices) size = std::max(size, (v - cb).norm());
+
+		Vec3   best    = (cb - ca).normalized();
+		double bestSep = separationAlong(A, B, best);
+		auto   tryAxis = [&](Vec3 n) {
+			const double len = n.norm();
+			if (!(len > 1e-12 * size * size)) return;
+			n /= len;
+			if (n.dot(cb - ca) < 0) n = -n;
+			const double s = separationAlong(A, B, n);
+			if (s > bestSep) bestSep = s, best = n;
+		};
+		if (hint) {
+			tryAxis(*hint);
+			if (bestSep > alert) return out; // the old plane still separates them by more than the alert distance
+		}
+		const Faces fA = facesOf(A), fB = facesOf(B);
+		for (const Faces* f : { &fA, &fB })
+			for (const Vec3& n : f->normals) tryAxis(n);
+		if (bestSep <= alert)
+			for (const auto& a : fA.edges)
+				for (const auto& b : fB.edges) tryAxis((A.vertices[a.second] - A.vertices[a.first]).cross(B.vertices[b.second] - B.vertices[b.first]));
+		out.normal     = best;
+		out.separation = bestSep;
+		if (bestSep > alert) return out;
+
+		// support features within the alert distance of each cell's support plane, in the plane's frame
+		const Vec3 n = best;
+		Vec3       u = (std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY());
+		u            = (u - n * n.dot(u)).normalized();
+		const Vec3 w = n.cross(u);
+		double     maxA = -1e300, minB = 1e300;
+		for (const Vec3& v : A.vertices) maxA = std::max(maxA, n.dot(v));
+		for (const Vec3& v : B.vertices) minB = std::min(minB, n.dot(v));
+		const double band = std::max(alert, 1e-9 * size);
+		Feature      fa, fb;
+		std::vector<Vec2> pa, pb;
+		for (const Vec3& v : A.vertices)
+			if (n.dot(v) >= maxA - band) {
+				pa.emplace_back(u.dot(v), w.dot(v));
+				fa.points2.emplace_back(u.dot(v), w.dot(v), n.dot(v));
+			}
+		for (const Vec3& v : B.vertices)
+			if (n.dot(v) <= minB + band) {
+				pb.emplace_back(u.dot(v), w.dot(v));
+				fb.points2.emplace_back(u.dot(v), w.dot(v), n.dot(v));
+			}
+		const double eps = 1e-12 * size * size;
+		fa.hull          = hull2(pa, 1e-9 * size, eps);
+		fb.hull          = hull2(pb, 1e-9 * size, eps);
+		std::vector<Vec2> q;
+		const auto &      ha = fa.hull, &hb = fb.hull;
+		if (ha.size() >= 3 && hb.size() >= 3) q = clipPolygon(ha, hb);
+		else if (ha.size() == 1 || hb.size() == 1) { // vertex against anything: the vertex
+			const Vec2 p = ha.size() == 1 ? ha[0] : hb[0];
+			const auto& other = ha.size() == 1 ? hb : ha;
+			if (other.size() < 3 || inside(other, p, eps)) q.push_back(p);
+		} else if (ha.size() == 2 && hb.size() == 2) q.push_back(segmentsMeet(ha[0], ha[1], hb[0], hb[1]));
+		else q = ha.size() == 2 ? clipSegment(ha[0], ha[1], hb) : clipSegment(hb[0], hb[1], ha);
+		for (const Vec2& p : q) {
+			const Vec3 base = p.x() * u + p.y() * w;
+			out.pointsA.push_back(base + fa.height(p) * n);
+			out.pointsB.push_back(base + fb.height(p) * n);
+		}
+		out.touching = !q.empty();
+		return out;
+	}
+
+} // namespace geometry
+} // namespace bcm

@@ -1,0 +1,29 @@
+// Contact between two convex polyhedral cells by the common-plane rule (Cundall): the separating axis
+// of largest separation (face normals of either cell, cross products of their edges) is the common
+// plane's normal; the support features of both cells within the alert distance of that plane, projected
+// on it, overlap in a point (vertex contact), a segment (edge) or a polygon (face), whose vertices are
+// the contact points.  Pure geometry, no YADE.
+#pragma once
+#include "Tessellation.hpp"
+#include <array>
+
+namespace bcm {
+namespace geometry {
+
+	struct ConvexShape {
+		std::vector<Vec3>               vertices;  // world
+		std::vector<std::array<int, 3>> triangles; // counter-clockwise seen from outside
+	};
+
+	struct PairContact {
+		bool              touching = false; // the cells are closer than the alert distance
+		Vec3              normal   = Vec3::UnitX(); // from A towards B
+		double            separation = 0;   // signed distance between the support planes (< 0: overlap)
+		std::vector<Vec3> pointsA, pointsB; // facing points on A's and B's surfaces
+	};
+
+	// `hint`: the previous step's normal, tried first (a persistent contact keeps its plane).
+	PairContact cellPairContact(const ConvexShape& A, const ConvexShape& B, double alert, const Vec3* hint = nullptr);
+
+} // namespace geometry
+} // namespace bcm
