@@ -97,7 +97,9 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 	shared_ptr<CellCellGeom> g = YADE_PTR_DYN_CAST<CellCellGeom>(I->geom);
 	const bool               fresh = !g;
 	if (fresh) g = shared_ptr<CellCellGeom>(new CellCellGeom);
-	if (!detect(a, b, st1, st2, *g, 0) && !force) return false;
+	const bool touching = detect(a, b, st1, st2, *g, 0);
+	// an existing contact that opened keeps its (empty) geometry; the Law2 functor then ends the interaction
+	if (!touching && !force && !I->isReal()) return false;
 	if (fresh) I->geom = g;
 	return true;
 }
@@ -155,7 +157,7 @@ bool Ig2_Polyhedra_Wall_CellPlaneGeom::go(
 	n[axis]          = -side; // from the cell towards the wall
 	shared_ptr<CellPlaneGeom> g = YADE_PTR_DYN_CAST<CellPlaneGeom>(I->geom);
 	const std::vector<int>    chosen = bcm::geometry::planeContactVertices(d, x, n, std::max(alert, Real(0)), maxPoints, g ? g->keys : std::vector<int>());
-	if (chosen.empty() && !force) return false;
+	if (chosen.empty() && !force && !I->isReal()) return false; // a real one ends through the Law2 functor
 	if (!g) {
 		g       = shared_ptr<CellPlaneGeom>(new CellPlaneGeom);
 		I->geom = g;

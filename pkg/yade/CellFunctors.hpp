@@ -104,12 +104,17 @@ REGISTER_SERIALIZABLE(Ip2_BondedCellMat_BondedCellMat_CellContactPhys);
 
 class Law2_CellContactGeom_CellContactPhys_MoreauJean : public LawFunctor {
 public:
-	bool go(shared_ptr<IGeom>&, shared_ptr<IPhys>&, Interaction*) override { return true; }
+	// A contact whose points are all gone has ended; an interface (failed or not) stays for the whole run.
+	bool go(shared_ptr<IGeom>& g, shared_ptr<IPhys>& p, Interaction*) override
+	{
+		return !static_cast<CellContactGeom&>(*g).points1.empty() || dynamic_cast<BondedInterfacePhys*>(p.get());
+	}
 	FUNCTOR2D(CellContactGeom, CellContactPhys);
 	// clang-format off
 	YADE_CLASS_BASE_DOC(Law2_CellContactGeom_CellContactPhys_MoreauJean, LawFunctor,
-		"Keeps cell interactions alive in :yref:`InteractionLoop`; their impulses are computed for all contact points "
-		"together by :yref:`MoreauJeanSolver` (a non-smooth law cannot be applied pair by pair).");
+		"Keeps cell interactions alive in :yref:`InteractionLoop` while they have contact points (interfaces: always); their "
+		"impulses are computed for all contact points together by :yref:`MoreauJeanSolver` (a non-smooth law cannot be "
+		"applied pair by pair).");
 	// clang-format on
 };
 REGISTER_SERIALIZABLE(Law2_CellContactGeom_CellContactPhys_MoreauJean);

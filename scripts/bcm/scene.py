@@ -2,7 +2,7 @@
 import math
 
 from yade import O, utils
-from yade.wrapper import (Bo1_Polyhedra_SweptAabb, Bo1_Wall_Aabb, BondedCellMat, ForceResetter,
+from yade.wrapper import (Bo1_Polyhedra_SweptAabb, Bo1_Wall_Aabb, CellCellGeom, BondedCellMat, ForceResetter,
                           Ig2_Polyhedra_Polyhedra_CellContactGeom, Ig2_Polyhedra_Wall_CellPlaneGeom,
                           InsertionSortCollider, InteractionLoop, Ip2_BondedCellMat_BondedCellMat_CellContactPhys,
                           Law2_CellContactGeom_CellContactPhys_MoreauJean, MoreauJeanSolver)

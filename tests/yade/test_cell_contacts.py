@@ -1,0 +1,93 @@
+"""Contacts between cells that are not bonded (issue 5, part): common-plane detection in the solver."""
+import math
+import unittest
+
+from yade import O
+from yade.minieigenHP import Quaternion, Vector3
+
+import bcm
+
+
+def cube(a, offset=(0, 0, 0)):
+    ox, oy, oz = offset
+    return [(ox + x * a, oy + y * a, oz + z * a) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+
+
+def cell_contacts():
+    return [I for I in O.interactions if I.isReal and isinstance(I.geom, bcm.scene.CellCellGeom)]
+
+
+class TwoFreeCubes(unittest.TestCase):
+    a = 1e-3
+
+    def collide(self, rotation=None, mu=0.0):
+        O.reset()
+        mat = bcm.BondedCellMat(density=1000, mu=mu)
+        p = bcm.build_cells([cube(self.a), cube(self.a, (1.5 * self.a, 0, 0))], material=mat)
+        self.assertEqual(len(p.interfaces), 0)
+        A, B = [O.bodies[i] for i in p.cell_ids]
+        if rotation is not None:
+            B.state.ori = rotation * B.state.ori
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-12)
+        O.dt = 1e-5
+        O.trackEnergy = True
+        v = 1.0
+        B.state.vel = Vector3(-v, 0, 0)
+        KE0 = bcm.scene.kinetic_energy()
+        points = 0
+        for _ in range(100):
+            O.step()
+            for I in cell_contacts():
+                points = max(points, len(I.geom.points1))
+                self.assertGreater(min(I.geom.gaps()), -0.5 * O.dt * v * 1.001)  # (1-θ) h |u_n|
+        return A, B, KE0, points
+
+    def test_face_to_face_is_a_plastic_collision(self):
+        A, B, KE0, points = self.collide()
+        self.assertEqual(points, 4)
+        # e = 0: both move on together at v/2, half the kinetic energy is dissipated
+        self.assertAlmostEqual(A.state.vel[0], -0.5, delta=1e-9)
+        self.assertAlmostEqual(B.state.vel[0], -0.5, delta=1e-9)
+        budget = bcm.scene.energy_budget(KE0)
+        self.assertAlmostEqual(budget["collision"] / KE0, 0.5, delta=1e-9)
+        self.assertLess(budget["closure_error"], 1e-12)
+
+    def test_edge_to_face_gives_two_points(self):
+        _, _, _, points = self.collide(Quaternion(Vector3(0, 0, 1), math.pi / 4))
+        self.assertEqual(points, 2)
+
+    def test_vertex_to_face_gives_one_point(self):
+        q = Quaternion()
+        q.setFromTwoVectors(Vector3(-1, -1, -1), Vector3(-1, 0, 0))  # a corner of B points at A's face
+        _, _, _, points = self.collide(q)
+        self.assertEqual(points, 1)
+
+
+class HeapOfFailedCells(unittest.TestCase):
+    def test_particle_without_strength_collapses_without_interpenetration(self):
+        O.reset()
+        p = bcm.build_particle(n_cells=20, seed=3, material=bcm.BondedCellMat(Gfn=0.0, Gft=0.0, mu=0.5))
+        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
+        for i in p.cell_ids:
+            O.bodies[i].state.pos -= Vector3(0, 0, lowest)
+        bcm.scene.add_plane(0.0, mu=0.5)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000)
+        O.dt = 2e-5
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        for _ in range(300):
+            O.step()
+        self.assertEqual(O.engines[-1].nFailed, len(p.interfaces))
+        worst = min([min(I.geom.gaps()) for I in O.interactions if I.isReal and len(I.geom.points1)] + [0.0])
+        self.assertGreater(worst, -1e-3 * p.diameter, "cells interpenetrate")
+        budget = bcm.scene.energy_budget(KE0)
+        self.assertLess(budget["closure_error"], 1e-9)
+        for name in ("collision", "friction"):
+            self.assertGreaterEqual(budget[name], -1e-12 * abs(budget["gravWork"]), name)  # no energy created
+        # collapsing: gravity's work goes mostly into collisions and friction (settling fully takes ~30 ms:
+        # the long hard-case suite's business)
+        self.assertGreater(budget["collision"] + budget["friction"], 0.3 * abs(budget["gravWork"]))
+
+
+if __name__ == "__main__":
+    unittest.main()
