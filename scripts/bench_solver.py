@@ -39,21 +39,25 @@ def setup(n, speed, warm):
     return p
 
 
-print("%6s %8s %6s %8s %10s %10s %12s %12s %8s" % ("cells", "case", "warm", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "unconv"))
+print("%6s %8s %6s %8s %10s %10s %12s %12s %10s %10s %8s" % ("cells", "case", "warm", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "detect ms", "solve ms", "unconv"))
 for n in args.cells:
     for case, speed in (("rest", 0.0), ("impact", args.velocity)):
         if case not in args.cases:
             continue
         for warm in (w == "on" for w in args.warm):
             setup(n, speed, warm)
+            O.timingEnabled = True
             s = O.engines[-1]
+            loop = [e for e in O.engines if type(e).__name__ in ("InteractionLoop", "InsertionSortCollider")]
             sweeps = []
             t0 = time.perf_counter()
             for _ in range(args.steps):
                 O.step()
                 sweeps.append(s.sweeps)
             wall = time.perf_counter() - t0
-            print("%6d %8s %6s %8d %10.1f %10d %12.1f %12.2f %8d" % (
+            # detection = collider + InteractionLoop (contact geometry); solve = MoreauJeanSolver
+            print("%6d %8s %6s %8d %10.1f %10d %12.1f %12.2f %10.2f %10.2f %8d" % (
                 n, case, "on" if warm else "off", s.nPoints, sum(sweeps) / len(sweeps), max(sweeps),
-                1e9 * s.solveTime / max(s.totalUpdates, 1), 1e3 * wall / args.steps, s.unconvergedSteps))
+                1e9 * s.solveTime / max(s.totalUpdates, 1), 1e3 * wall / args.steps,
+                1e-6 * sum(e.execTime for e in loop) / args.steps, 1e-6 * s.execTime / args.steps, s.unconvergedSteps))
             sys.stdout.flush()

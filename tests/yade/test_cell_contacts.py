@@ -91,3 +91,24 @@ class HeapOfFailedCells(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class SlidingOnACell(unittest.TestCase):
+    def test_block_sliding_on_a_fixed_cell_decelerates_at_mu_g(self):
+        O.reset()
+        a, mu, v0, g = 1e-3, 0.3, 0.02, 9.81
+        p = bcm.build_cells([cube(4 * a, (-1.5 * a, -1.5 * a, -4 * a)), cube(a)], material=bcm.BondedCellMat(density=1000, mu=mu))
+        self.assertEqual(len(p.interfaces), 1)  # the faces touch: make them a failed interface's contact instead
+        base, block = [O.bodies[i] for i in p.cell_ids]
+        O.interactions.erase(base.id, block.id)
+        base.dynamic = False
+        block.state.vel = Vector3(v0, 0, 0)
+        O.engines = bcm.scene.engines(gravity=(0, 0, -g), tolerance=1e-12)
+        O.dt = 1e-4
+        x0 = block.state.pos[0]
+        for k in range(1, int(v0 / (mu * g) / O.dt)):
+            O.step()
+            self.assertAlmostEqual(block.state.vel[0], v0 - mu * g * k * O.dt, delta=1e-9 * v0, msg="step %d" % k)
+        self.assertEqual(len(cell_contacts()), 1)
+        self.assertEqual(len(cell_contacts()[0].geom.points1), 4)
+        self.assertLess(abs(block.state.pos[2] - 0.5 * a), 1e-12)
