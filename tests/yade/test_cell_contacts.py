@@ -39,6 +39,7 @@ class TwoFreeCubes(unittest.TestCase):
             O.step()
             for I in cell_contacts():
                 points = max(points, len(I.geom.points1))
+                self.assertAlmostEqual(abs(I.geom.normal[0]), 1.0, delta=1e-9)  # along the approach, whatever the feature
                 self.assertGreater(min(I.geom.gaps()), -0.5 * O.dt * v * 1.001)  # (1-θ) h |u_n|
         return A, B, KE0, points
 
