@@ -25,6 +25,7 @@ namespace geometry {
 		// happens to be triangulated (YADE's triangulation is not reproducible run to run).
 		struct Faces {
 			std::vector<Vec3>                normals;
+			std::vector<double>              offsets; // normal·x on the face
 			std::vector<std::pair<int, int>> edges;
 		};
 
@@ -61,6 +62,7 @@ namespace geometry {
 				Vec3 area = Vec3::Zero();
 				for (size_t k = 1; k + 1 < ids.size(); ++k) area += (s.vertices[ids[k]] - s.vertices[ids[0]]).cross(s.vertices[ids[k + 1]] - s.vertices[ids[0]]);
 				out.normals.push_back(area.norm() > 0 ? Vec3(area.normalized()) : rough[f]);
+				out.offsets.push_back(out.normals.back().dot(c));
 			}
 			std::map<std::pair<int, int>, std::vector<int>> sides;
 			for (size_t t = 0; t < s.triangles.size(); ++t)
@@ -230,6 +232,23 @@ namespace geometry {
 		}
 	}
 
+	namespace {
+		// Height t along n of a convex cell's surface above or below the in-plane point q3 (t n + q3 on the
+		// surface): the upper surface is the lowest of the planes of the faces facing +n, the lower one the
+		// highest of those facing -n (the cell is the intersection of its faces' half-spaces).
+		double surfaceHeight(const Faces& f, const Vec3& n, const Vec3& q3, bool upper)
+		{
+			double h = upper ? 1e300 : -1e300;
+			for (size_t k = 0; k < f.normals.size(); ++k) {
+				const double c = f.normals[k].dot(n);
+				if (upper ? c <= 1e-9 : c >= -1e-9) continue;
+				const double t = (f.offsets[k] - f.normals[k].dot(q3)) / c;
+				h              = upper ? std::min(h, t) : std::max(h, t);
+			}
+			return h;
+		}
+	}
+
 	PairContact cellPairContact(const ConvexShape& shapeA, const ConvexShape& shapeB, double alert, const Vec3* hint)
 	{
 		const ConvexShape A = canonical(shapeA), B = canonical(shapeB);
@@ -301,9 +320,14 @@ namespace geometry {
 		} else if (ha.size() == 2 && hb.size() == 2) q.push_back(segmentsMeet(ha[0], ha[1], hb[0], hb[1]));
 		else q = ha.size() == 2 ? clipSegment(ha[0], ha[1], hb) : clipSegment(hb[0], hb[1], ha);
 		for (const Vec2& p : q) {
+			// the points on the cells' actual surfaces above and below p (exact for convex cells), not on
+			// an approximating plane through the support vertices
 			const Vec3 base = p.x() * u + p.y() * w;
-			out.pointsA.push_back(base + fa.height(p) * n);
-			out.pointsB.push_back(base + fb.height(p) * n);
+			double     ha = surfaceHeight(fA, n, base, true), hb = surfaceHeight(fB, n, base, false);
+			if (!(std::abs(ha) < 1e299)) ha = fa.height(p);
+			if (!(std::abs(hb) < 1e299)) hb = fb.height(p);
+			out.pointsA.push_back(base + ha * n);
+			out.pointsB.push_back(base + hb * n);
 		}
 		out.touching = !q.empty();
 		return out;
