@@ -56,9 +56,11 @@ namespace geometry {
 	{
 		std::vector<int> near;
 		if (distances.empty()) return near;
-		const double dmin = *std::min_element(distances.begin(), distances.end());
+		// every vertex that may reach the plane within the alert distance, whatever the deepest one does: a band
+		// relative to the deepest vertex would ignore a face swinging down onto the plane around a slightly
+		// penetrated vertex until it reached that vertex's depth
 		for (size_t i = 0; i < distances.size(); ++i)
-			if (distances[i] <= alert && distances[i] <= dmin + alert) near.push_back(int(i));
+			if (distances[i] <= alert) near.push_back(int(i));
 		// ties broken by position, not by index: the vertex order of a YADE shape is not reproducible
 		std::sort(near.begin(), near.end(), [&](int a, int b) {
 			if (distances[a] != distances[b]) return distances[a] < distances[b];

@@ -20,7 +20,7 @@ namespace geometry {
 	Vec3 someTangent(const Vec3& normal);
 
 	// Common-plane rule for a convex cell against a plane: the cell's vertices whose distance to the
-	// plane is within `alert` of the closest one and below `alert` itself; at most `maxPoints` of them
+	// plane is at most `alert` (penetrated ones included); at most `maxPoints` of them
 	// (0: no limit): the closest vertex, then the ones that span the largest area (vertex, edge or face
 	// landing gives 1, 2 or 3 points).  Returns vertex indices.
 	// `previous` (the last step's choice) is preferred among the candidates, so that round-off does not

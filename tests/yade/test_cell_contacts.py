@@ -94,6 +94,35 @@ if __name__ == "__main__":
     unittest.main()
 
 
+class StableHeap(unittest.TestCase):
+    def test_particle_without_strength_settles_into_a_stable_heap(self):
+        O.reset()
+        p = bcm.build_particle(n_cells=20, seed=3, material=bcm.BondedCellMat(Gfn=0.0, Gft=0.0, mu=0.5))
+        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
+        for i in p.cell_ids:
+            O.bodies[i].state.pos -= Vector3(0, 0, lowest)
+        bcm.scene.add_plane(0.0, mu=0.5)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000)
+        O.dt = 4e-5
+        O.trackEnergy = True
+        vmax = 0.0
+        for _ in range(1200):
+            O.step()
+            vmax = max(vmax, max(O.bodies[i].state.vel.norm() + O.bodies[i].state.angVel.norm() * p.diameter for i in p.cell_ids))
+        penetration = O.engines[-1].maxPenetration
+        pos = [Vector3(O.bodies[i].state.pos) for i in p.cell_ids]
+        for _ in range(200):
+            O.step()
+        budget = bcm.scene.energy_budget(0.0)
+        self.assertLess(bcm.scene.kinetic_energy(), 1e-9 * abs(budget["gravWork"]))  # at rest
+        self.assertLess(max((O.bodies[i].state.pos - x).norm() for i, x in zip(p.cell_ids, pos)), 1e-9 * p.diameter)  # no creep
+        self.assertEqual(O.engines[-1].maxPenetration, penetration)  # penetration does not grow at rest
+        self.assertLess(penetration, 0.5 * O.dt * vmax)  # (1-θ) h |u|
+        self.assertLess(budget["closure_error"], 1e-9)
+        for name in ("collision", "friction"):
+            self.assertGreaterEqual(budget[name], 0.0, name)
+
+
 class SlidingOnACell(unittest.TestCase):
     def test_block_sliding_on_a_fixed_cell_decelerates_at_mu_g(self):
         O.reset()
