@@ -8,7 +8,6 @@ import sys
 import time
 
 from yade import O
-from yade.minieigenHP import Vector3
 
 import bcm
 
@@ -27,12 +26,8 @@ args = parser.parse_args(sys.argv[1:])
 def setup(n, speed, warm):
     O.reset()
     p = bcm.build_particle(n_cells=n, seed=1, orientation="random")
-    lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
-    # resting: lowest vertex on the plane; impact: lowest vertex one step above it, falling at `speed`
-    lift = 0.0 if speed == 0 else speed * args.dt * 0.5
-    for i in p.cell_ids:
-        O.bodies[i].state.pos -= Vector3(0, 0, lowest - lift)
-        O.bodies[i].state.vel = Vector3(0, 0, -speed)
+    # resting: lowest vertex on the plane; impact: half a step above it, falling at `speed`
+    bcm.scene.place_above_plane(p, gap=0.5 * speed * args.dt, velocity=(0, 0, -speed))
     bcm.scene.add_plane(0.0)
     O.engines = bcm.scene.engines(tolerance=args.tol, max_sweeps=args.max_sweeps, warmStart=warm)
     O.dt = args.dt

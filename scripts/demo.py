@@ -8,7 +8,6 @@ import sys
 import time
 
 from yade import O
-from yade.minieigenHP import Vector3
 
 import bcm
 
@@ -27,10 +26,7 @@ bcm.checks.integer("--steps", args.steps, 1)
 t0 = time.perf_counter()
 p = bcm.build_particle(n_cells=args.cells, seed=args.seed, orientation="random")
 # lowest vertex half a step above the plane, falling at the impact speed
-lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
-for i in p.cell_ids:
-    O.bodies[i].state.pos -= Vector3(0, 0, lowest - 0.5 * args.velocity * args.dt)
-    O.bodies[i].state.vel = Vector3(0, 0, -args.velocity)
+bcm.scene.place_above_plane(p, gap=0.5 * args.velocity * args.dt, velocity=(0, 0, -args.velocity))
 bcm.scene.add_plane(0.0, mu=0.4)
 O.engines = bcm.scene.engines(tolerance=1e-4, max_sweeps=1000)
 O.dt = args.dt

@@ -7,6 +7,8 @@ from yade.wrapper import (Bo1_Polyhedra_SweptAabb, Bo1_Wall_Aabb, CellCellGeom, 
                           InsertionSortCollider, InteractionLoop, Ip2_BondedCellMat_BondedCellMat_CellContactPhys,
                           Law2_CellContactGeom_CellContactPhys_MoreauJean, MoreauJeanSolver)
 
+from yade.minieigenHP import Vector3
+
 from . import checks
 
 #: O.energy names written by MoreauJeanSolver, and what they hold (see README, "Energy budget").
@@ -45,6 +47,19 @@ def add_plane(z=0.0, material=None, mu=0.4):
     if material is None:
         material = BondedCellMat(mu=checks.non_negative("mu", mu))
     return O.bodies.append(utils.wall(checks.real("z", z), axis=2, sense=1, material=material))
+
+
+def place_above_plane(particle, gap=0.0, velocity=(0, 0, 0), z=0.0):
+    """Moves the particle's cells together so that their lowest vertex is `gap` [m] above the plane at
+    height z, and gives them all `velocity` [m/s]. Returns the height of the lowest vertex."""
+    gap = checks.real("gap", gap)
+    velocity = Vector3(*checks.vector3("velocity", velocity))
+    lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in particle.cell_ids for v in O.bodies[i].shape.v)
+    shift = Vector3(0, 0, z + gap - lowest)
+    for i in particle.cell_ids:
+        O.bodies[i].state.pos += shift
+        O.bodies[i].state.vel = Vector3(velocity)
+    return z + gap
 
 
 def kinetic_energy(ids=None):

@@ -64,15 +64,19 @@ class TwoFreeCubes(unittest.TestCase):
         self.assertEqual(points, 1)
 
 
+def failed_particle_on_plane():
+    """A 20-cell particle whose interfaces all fail at the first step (G_f = 0), resting on the plane."""
+    O.reset()
+    p = bcm.build_particle(n_cells=20, seed=3, material=bcm.BondedCellMat(Gfn=0.0, Gft=0.0, mu=0.5))
+    bcm.scene.place_above_plane(p)
+    bcm.scene.add_plane(0.0, mu=0.5)
+    O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000)
+    return p
+
+
 class HeapOfFailedCells(unittest.TestCase):
     def test_particle_without_strength_collapses_without_interpenetration(self):
-        O.reset()
-        p = bcm.build_particle(n_cells=20, seed=3, material=bcm.BondedCellMat(Gfn=0.0, Gft=0.0, mu=0.5))
-        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
-        for i in p.cell_ids:
-            O.bodies[i].state.pos -= Vector3(0, 0, lowest)
-        bcm.scene.add_plane(0.0, mu=0.5)
-        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000)
+        p = failed_particle_on_plane()
         O.dt = 2e-5
         O.trackEnergy = True
         KE0 = bcm.scene.kinetic_energy()
@@ -96,13 +100,7 @@ if __name__ == "__main__":
 
 class StableHeap(unittest.TestCase):
     def test_particle_without_strength_settles_into_a_stable_heap(self):
-        O.reset()
-        p = bcm.build_particle(n_cells=20, seed=3, material=bcm.BondedCellMat(Gfn=0.0, Gft=0.0, mu=0.5))
-        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
-        for i in p.cell_ids:
-            O.bodies[i].state.pos -= Vector3(0, 0, lowest)
-        bcm.scene.add_plane(0.0, mu=0.5)
-        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000)
+        p = failed_particle_on_plane()
         O.dt = 4e-5
         O.trackEnergy = True
         vmax = 0.0

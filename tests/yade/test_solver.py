@@ -242,10 +242,7 @@ class ImpactOfAParticle(unittest.TestCase):
     def drop(self):
         O.reset()
         p = bcm.build_particle(n_cells=100, seed=1, orientation="random")
-        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
-        for i in p.cell_ids:
-            O.bodies[i].state.pos -= Vector3(0, 0, lowest - 2e-6)
-            O.bodies[i].state.vel = Vector3(0, 0, -6.0)
+        bcm.scene.place_above_plane(p, gap=2e-6, velocity=(0, 0, -6.0))
         bcm.scene.add_plane(0.0)
         O.engines = bcm.scene.engines(tolerance=1e-4, max_sweeps=300)
         O.dt = 2e-7
@@ -298,9 +295,7 @@ class SolverSettings(unittest.TestCase):
     def test_unconverged_steps_are_counted(self):
         O.reset()
         p = bcm.build_particle(n_cells=10, seed=1)
-        lowest = min((O.bodies[i].state.pos + O.bodies[i].state.ori * v)[2] for i in p.cell_ids for v in O.bodies[i].shape.v)
-        for i in p.cell_ids:
-            O.bodies[i].state.pos -= Vector3(0, 0, lowest)
+        bcm.scene.place_above_plane(p)
         bcm.scene.add_plane(0.0)
         O.engines = bcm.scene.engines(tolerance=1e-12, max_sweeps=2)
         O.dt = 2e-7
