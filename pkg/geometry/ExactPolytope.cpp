@@ -133,42 +133,5 @@ namespace geometry {
 		return six / 6;
 	}
 
-	ExactPoint ExactPolytope::centroid() const
-	{
-		ExactFT     sixVolume(0);
-		ExactVector moment(0, 0, 0);
-		const ExactPoint& o = points.at(0);
-		for (const Face& f : faceList)
-			for (size_t k = 1; k + 1 < f.cycle.size(); ++k) {
-				const ExactVector a = points[f.cycle[0]] - o, b = points[f.cycle[k]] - o, c = points[f.cycle[k + 1]] - o;
-				const ExactFT     d = CGAL::determinant(a, b, c);
-				sixVolume += d;
-				moment = moment + d * (a + b + c) / 4;
-			}
-		return o + moment / sixVolume;
-	}
-
-	ExactVector polygonAreaVector(const std::vector<ExactPoint>& polygon)
-	{
-		ExactVector sum(0, 0, 0);
-		for (size_t k = 1; k + 1 < polygon.size(); ++k)
-			sum = sum + CGAL::cross_product(polygon[k] - polygon[0], polygon[k + 1] - polygon[0]);
-		return sum / 2;
-	}
-
-	ExactPoint polygonCentroid(const std::vector<ExactPoint>& polygon)
-	{
-		const ExactVector n = polygonAreaVector(polygon);
-		ExactFT           weight(0);
-		ExactVector       moment(0, 0, 0);
-		for (size_t k = 1; k + 1 < polygon.size(); ++k) {
-			const ExactVector a = polygon[k] - polygon[0], b = polygon[k + 1] - polygon[0];
-			const ExactFT     w = CGAL::cross_product(a, b) * n;
-			weight += w;
-			moment = moment + w * (a + b) / 3;
-		}
-		return polygon[0] + moment / weight;
-	}
-
 } // namespace geometry
 } // namespace bcm

@@ -33,8 +33,7 @@ namespace geometry {
 		const std::vector<Face>&       faces() const { return faceList; }
 		bool                           empty() const { return faceList.empty(); }
 
-		ExactFT    volume() const;
-		ExactPoint centroid() const;
+		ExactFT volume() const;
 
 	private:
 		std::vector<ExactPoint> points;
@@ -44,10 +43,6 @@ namespace geometry {
 		void dropUnusedPoints();
 	};
 
-	// Area vector of a planar polygon (normal × area, right-hand rule on the vertex order), exact.
-	ExactVector polygonAreaVector(const std::vector<ExactPoint>& polygon);
-	// Area centroid of a planar polygon, exact.
-	ExactPoint polygonCentroid(const std::vector<ExactPoint>& polygon);
 
 } // namespace geometry
 } // namespace bcm

@@ -35,7 +35,7 @@ namespace law {
 	double storedEnergy(const std::vector<CohesivePoint>& points, const InterfaceParameters& p)
 	{
 		double e = 0;
-		for (const CohesivePoint& q : points) e += q.area * (p.Cn * q.opening + p.Ct * q.slip.norm());
+		for (const CohesivePoint& q : points) e += storedEnergy(q, p);
 		return e;
 	}
 

@@ -42,8 +42,10 @@ namespace law {
 	// The whole interface fails when G_n >= G_fn or G_t >= G_ft (eqs. 4–5); Normal wins a tie.
 	Failure failureMode(const Work& w, const InterfaceParameters& p);
 
-	// Energy stored in the interface (recoverable until failure): Σ s_α (C_n Δ_nα + C_t |Δ_tα|) [J].
-	double storedEnergy(const std::vector<CohesivePoint>& points, const InterfaceParameters& p);
+	// Energy stored at one point, s_α (C_n Δ_nα + C_t |Δ_tα|) [J], and in the whole interface (recoverable
+	// until failure).
+	inline double storedEnergy(const CohesivePoint& q, const InterfaceParameters& p) { return q.area * (p.Cn * q.opening + p.Ct * q.slip.norm()); }
+	double        storedEnergy(const std::vector<CohesivePoint>& points, const InterfaceParameters& p);
 
 	// Whether a point is at its threshold (open or slipping).
 	inline bool atThreshold(const CohesivePoint& q) { return q.opening > 0 || q.slip.squaredNorm() > 0; }

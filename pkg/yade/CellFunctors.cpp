@@ -31,6 +31,13 @@ void Bo1_Polyhedra_SweptAabb::go(const shared_ptr<Shape>& shape, shared_ptr<Boun
 	box.max             = se3.position + hi + Vector3r::Constant(travel);
 }
 
+namespace {
+	// How close two surfaces must be for their points to become contact points: a fixed distance if given,
+	// else `steps` steps of the fastest relative motion; never below 1e-8 of the size, so that a resting
+	// face keeps all its vertices despite round-off.
+	Real alertDistanceOf(Real fixed, Real steps, Real dt, Real speed, Real size) { return std::max(fixed > 0 ? fixed : steps * dt * speed, 1e-8 * size); }
+}
+
 const std::vector<int>& Ig2_Polyhedra_Polyhedra_CellContactGeom::fragmentLabels() const
 {
 	static const std::vector<int> none;
@@ -56,7 +63,7 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 		size = std::max(size, reach);
 	}
 	const Real speed = (st2.vel - st1.vel).norm() + st1.angVel.norm() * reach1 + st2.angVel.norm() * reach2;
-	const Real alert = std::max(alertDistance > 0 ? alertDistance : alertSteps * scene->dt * speed, 1e-8 * size);
+	const Real alert = alertDistanceOf(alertDistance, alertSteps, scene->dt, speed, size);
 	const bool     hasHint = !g.points1.empty();
 	const Vector3r hint    = g.normal;
 	const auto     c       = bcm::geometry::cellPairContact(A, B, alert, hasHint ? &hint : nullptr);
@@ -149,14 +156,13 @@ bool Ig2_Polyhedra_Wall_CellPlaneGeom::go(
 		d[i]             = side * (x[i][axis] - st2.pos[axis]);
 		fastest          = std::max(fastest, (st1.vel + st1.angVel.cross(r) - st2.vel).norm());
 	}
-	// a floor of 1e-8 of the cell's size keeps every vertex of a resting face despite round-off
 	Real size = 0;
 	for (const Vector3r& v : cell.v) size = std::max(size, v.norm());
-	const Real alert = std::max(alertDistance > 0 ? alertDistance : alertSteps * scene->dt * fastest, 1e-8 * size);
+	const Real alert = alertDistanceOf(alertDistance, alertSteps, scene->dt, fastest, size);
 	Vector3r   n     = Vector3r::Zero();
 	n[axis]          = -side; // from the cell towards the wall
 	shared_ptr<CellPlaneGeom> g = YADE_PTR_DYN_CAST<CellPlaneGeom>(I->geom);
-	const std::vector<int>    chosen = bcm::geometry::planeContactVertices(d, x, n, std::max(alert, Real(0)), maxPoints, g ? g->keys : std::vector<int>());
+	const std::vector<int>    chosen = bcm::geometry::planeContactVertices(d, x, n, alert, maxPoints, g ? g->keys : std::vector<int>());
 	if (chosen.empty() && !force && !I->isReal()) return false; // a real one ends through the Law2 functor
 	if (!g) {
 		g       = shared_ptr<CellPlaneGeom>(new CellPlaneGeom);

@@ -107,13 +107,24 @@ namespace {
 
 	// Where an interaction's points sit in the point list.
 	struct Group {
-		Interaction*         I;
 		CellContactGeom*     geom;
 		CellContactPhys*     phys;
 		BondedInterfacePhys* bonded; // non-null while the interface is intact
 		size_t               first, count;
 		std::vector<int>     keys;
 	};
+
+	// The law's view of point k of an intact interface.
+	bcm::law::CohesivePoint cohesivePoint(const CellContactGeom& geom, const BondedInterfacePhys& phys, size_t k)
+	{
+		bcm::law::CohesivePoint q;
+		q.area    = geom.weights[k];
+		q.opening = phys.openings[k];
+		q.slip    = phys.slips[k];
+		return q;
+	}
+
+	bcm::law::InterfaceParameters parametersOf(const BondedInterfacePhys& phys) { return { phys.Cn, phys.Ct, phys.Gfn, phys.Gft }; }
 }
 
 void MoreauJeanSolver::action()
@@ -172,7 +183,6 @@ void MoreauJeanSolver::action()
 	std::vector<Point> points;
 	std::vector<Group> groups;
 	std::vector<Vec3>  uFree; // local velocities at the free state, for the impulses' work
-	std::vector<Vec3>  uMinus;
 	auto               bodyState = [&](Body::id_t id) -> const State& { return *(*scene->bodies)[id]->state; };
 	// The container's order depends on the (parallel) collider: sort, so that results are reproducible bit for bit.
 	std::vector<shared_ptr<Interaction>> interactions;
@@ -189,7 +199,7 @@ void MoreauJeanSolver::action()
 		if (!steps[a].dynamic && !steps[b].dynamic) continue;
 		auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
 		if (bonded && bonded->failed) bonded = nullptr;
-		Group grp { I.get(), geom, phys, bonded, points.size(), 0, {} };
+		Group grp { geom, phys, bonded, points.size(), 0, {} };
 		if (bonded && bonded->openings.size() != geom->points1.size()) {
 			bonded->openings.assign(geom->points1.size(), 0);
 			bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
@@ -209,19 +219,11 @@ void MoreauJeanSolver::action()
 			if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
 			const Vec3 uf = bcm::solver::localVelocity(dofs, p);
 			// velocity before the free step, with the same lever arms
-			BodyDofs A0 = dofs[a], B0 = dofs[b];
-			A0.v = steps[a].v0;
-			A0.w = steps[a].w0;
-			B0.v = steps[b].v0;
-			B0.w = steps[b].w0;
-			const Vec3 um = frame.transpose() * ((B0.v + B0.w.cross(p.rb)) - (A0.v + A0.w.cross(p.ra)));
+			const Vec3 um = frame.transpose() * ((steps[b].v0 + steps[b].w0.cross(p.rb)) - (steps[a].v0 + steps[a].w0.cross(p.ra)));
 			auto       it = previous.find(geom->keys[k]);
 			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
 			if (bonded) {
-				bcm::law::CohesivePoint q;
-				q.area       = geom->weights[k];
-				q.opening    = bonded->openings[k];
-				q.slip       = bonded->slips[k];
+				const bcm::law::CohesivePoint q = cohesivePoint(*geom, *bonded, k);
 				p.law        = bcm::solver::Law::Cohesive;
 				p.tensionCap = bonded->Cn * q.area * h;
 				p.shearCap   = bonded->Ct * q.area * h;
@@ -244,7 +246,6 @@ void MoreauJeanSolver::action()
 			p.uRef = uf;
 			points.push_back(p);
 			uFree.push_back(uf);
-			uMinus.push_back(um);
 			grp.keys.push_back(geom->keys[k]);
 		}
 		grp.count = points.size() - grp.first;
@@ -304,18 +305,16 @@ void MoreauJeanSolver::action()
 			g.phys->impulseKeys.push_back(g.keys[k]);
 			if (g.bonded) {
 				// key = point index for interfaces
-				const int               idx = g.keys[k];
-				bcm::law::CohesivePoint q;
-				q.area          = g.geom->weights[idx];
-				q.opening       = g.bonded->openings[idx];
-				q.slip          = g.bonded->slips[idx];
-				const Real bc   = g.bonded->Cn * q.area * q.opening + g.bonded->Ct * q.area * q.slip.norm();
+				const int                           idx    = g.keys[k];
+				const bcm::law::InterfaceParameters par    = parametersOf(*g.bonded);
+				bcm::law::CohesivePoint             q      = cohesivePoint(*g.geom, *g.bonded, idx);
+				const Real                          before = bcm::law::storedEnergy(q, par);
 				bcm::law::accumulate(q, p.r, up, h, p.tensionCap, p.shearCap);
-				const Real after = g.bonded->Cn * q.area * q.opening + g.bonded->Ct * q.area * q.slip.norm();
+				const Real after = bcm::law::storedEnergy(q, par);
 				g.bonded->openings[idx] = q.opening;
 				g.bonded->slips[idx]    = q.slip;
-				E.collision += -(wn + wt) - (after - bc);
-				E.stored += after - bc;
+				E.collision += -(wn + wt) - (after - before);
+				E.stored += after - before;
 				if (bcm::law::atThreshold(q)) ++nAtThreshold;
 				else ++nStuck;
 			} else {
@@ -326,13 +325,9 @@ void MoreauJeanSolver::action()
 			}
 		}
 		if (!g.bonded) continue;
-		std::vector<bcm::law::CohesivePoint> state(g.geom->weights.size());
-		for (size_t k = 0; k < state.size(); ++k) {
-			state[k].area    = g.geom->weights[k];
-			state[k].opening = g.bonded->openings[k];
-			state[k].slip    = g.bonded->slips[k];
-		}
-		const bcm::law::InterfaceParameters par { g.bonded->Cn, g.bonded->Ct, g.bonded->Gfn, g.bonded->Gft };
+		std::vector<bcm::law::CohesivePoint> state;
+		for (size_t k = 0; k < g.geom->weights.size(); ++k) state.push_back(cohesivePoint(*g.geom, *g.bonded, k));
+		const bcm::law::InterfaceParameters par = parametersOf(*g.bonded);
 		const bcm::law::Work                w = bcm::law::interfaceWork(state, par);
 		g.bonded->Gn                          = w.Gn;
 		g.bonded->Gt                          = w.Gt;
