@@ -55,10 +55,13 @@ namespace geometry {
 				for (int v : ids) c += s.vertices[v];
 				c /= double(ids.size());
 				const Vec3 e1 = (s.vertices[ids[0]] - c).normalized(), e2 = rough[f].cross(e1);
-				std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) {
-					const Vec3 da = s.vertices[a] - c, db = s.vertices[b] - c;
-					return std::atan2(da.dot(e2), da.dot(e1)) < std::atan2(db.dot(e2), db.dot(e1));
-				});
+				// angles in [0, 2π) measured from the first vertex: a fan from ids[0] then spans the polygon
+				auto angle = [&](int v) {
+					const Vec3   d = s.vertices[v] - c;
+					const double t = std::atan2(d.dot(e2), d.dot(e1));
+					return t < 0 ? t + 2 * M_PI : t;
+				};
+				std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) { return angle(a) < angle(b); });
 				Vec3 area = Vec3::Zero();
 				for (size_t k = 1; k + 1 < ids.size(); ++k) area += (s.vertices[ids[k]] - s.vertices[ids[0]]).cross(s.vertices[ids[k + 1]] - s.vertices[ids[0]]);
 				out.normals.push_back(area.norm() > 0 ? Vec3(area.normalized()) : rough[f]);
@@ -170,39 +173,6 @@ namespace geometry {
 			return best;
 		}
 
-		// Height (along the normal) of a support feature above the point q of the plane: the feature's
-		// plane for a face, linear along an edge, constant for a vertex.
-		struct Feature {
-			std::vector<Vec2>   hull;
-			std::vector<Vec3>   points2;  // (u, v, height) of the support vertices
-			double              height(const Vec2& q) const;
-		};
-
-		double Feature::height(const Vec2& q) const
-		{
-			if (points2.size() == 1) return points2[0][2];
-			if (hull.size() <= 2) { // an edge: interpolate between its two farthest points
-				size_t a = 0, b = 1;
-				double far = -1;
-				for (size_t i = 0; i < points2.size(); ++i)
-					for (size_t j = i + 1; j < points2.size(); ++j) {
-						const double d = (points2[i].head<2>() - points2[j].head<2>()).squaredNorm();
-						if (d > far) far = d, a = i, b = j;
-					}
-				const Vec2   d = points2[b].head<2>() - points2[a].head<2>();
-				const double t = d.squaredNorm() > 0 ? std::clamp((q - points2[a].head<2>()).dot(d) / d.squaredNorm(), 0., 1.) : 0.;
-				return points2[a][2] + t * (points2[b][2] - points2[a][2]);
-			}
-			// a face: least-squares plane h = c0 + c1 u + c2 v through the support vertices
-			Eigen::MatrixXd M(points2.size(), 3);
-			Eigen::VectorXd h(points2.size());
-			for (size_t i = 0; i < points2.size(); ++i) {
-				M.row(i) << 1, points2[i][0], points2[i][1];
-				h[i] = points2[i][2];
-			}
-			const Eigen::Vector3d c = M.colPivHouseholderQr().solve(h);
-			return c[0] + c[1] * q.x() + c[2] * q.y();
-		}
 	}
 
 	namespace {
@@ -294,24 +264,23 @@ namespace geometry {
 		double     maxA = -1e300, minB = 1e300;
 		for (const Vec3& v : A.vertices) maxA = std::max(maxA, n.dot(v));
 		for (const Vec3& v : B.vertices) minB = std::min(minB, n.dot(v));
+		// A vertex belongs to a support feature if it is within the alert distance of the other cell's support
+		// plane, or beyond it: when the cells overlap (after an impact step) every overlapping vertex must stay a
+		// point, not only those level with the deepest one, or the contact flickers between features.
 		const double band = std::max(alert, 1e-9 * size);
-		Feature      fa, fb;
+		const double topA = std::min(maxA, minB), bottomB = std::max(minB, maxA);
 		std::vector<Vec2> pa, pb;
 		for (const Vec3& v : A.vertices)
-			if (n.dot(v) >= maxA - band) {
+			if (n.dot(v) >= topA - band) {
 				pa.emplace_back(u.dot(v), w.dot(v));
-				fa.points2.emplace_back(u.dot(v), w.dot(v), n.dot(v));
 			}
 		for (const Vec3& v : B.vertices)
-			if (n.dot(v) <= minB + band) {
+			if (n.dot(v) <= bottomB + band) {
 				pb.emplace_back(u.dot(v), w.dot(v));
-				fb.points2.emplace_back(u.dot(v), w.dot(v), n.dot(v));
 			}
 		const double eps = 1e-12 * size * size;
-		fa.hull          = hull2(pa, 1e-9 * size, eps);
-		fb.hull          = hull2(pb, 1e-9 * size, eps);
-		std::vector<Vec2> q;
-		const auto &      ha = fa.hull, &hb = fb.hull;
+		const std::vector<Vec2> ha = hull2(pa, 1e-9 * size, eps), hb = hull2(pb, 1e-9 * size, eps);
+		std::vector<Vec2>       q;
 		if (ha.size() >= 3 && hb.size() >= 3) q = clipPolygon(ha, hb);
 		else if (ha.size() == 1 || hb.size() == 1) { // vertex against anything: the vertex
 			const Vec2 p = ha.size() == 1 ? ha[0] : hb[0];
@@ -323,11 +292,8 @@ namespace geometry {
 			// the points on the cells' actual surfaces above and below p (exact for convex cells), not on
 			// an approximating plane through the support vertices
 			const Vec3 base = p.x() * u + p.y() * w;
-			double     ha = surfaceHeight(fA, n, base, true), hb = surfaceHeight(fB, n, base, false);
-			if (!(std::abs(ha) < 1e299)) ha = fa.height(p);
-			if (!(std::abs(hb) < 1e299)) hb = fb.height(p);
-			out.pointsA.push_back(base + ha * n);
-			out.pointsB.push_back(base + hb * n);
+			out.pointsA.push_back(base + surfaceHeight(fA, n, base, true) * n);
+			out.pointsB.push_back(base + surfaceHeight(fB, n, base, false) * n);
 		}
 		out.touching = !q.empty();
 		return out;

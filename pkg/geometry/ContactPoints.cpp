@@ -2,6 +2,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <set>
+#include <tuple>
 #include <stdexcept>
 
 namespace bcm {
@@ -96,6 +99,36 @@ namespace geometry {
 			kept.push_back(best);
 		}
 		return kept;
+	}
+
+	std::vector<int> carryKeys(const std::vector<Vec3>& oldPoints, const std::vector<int>& oldKeys, const std::vector<Vec3>& newPoints, int firstKey)
+	{
+		const size_t n = newPoints.size(), m = std::min(oldPoints.size(), oldKeys.size());
+		double       spacing = std::numeric_limits<double>::infinity();
+		for (size_t i = 0; i < n; ++i)
+			for (size_t j = i + 1; j < n; ++j) spacing = std::min(spacing, (newPoints[i] - newPoints[j]).norm());
+		const double             radius = std::isfinite(spacing) ? 0.5 * spacing : std::numeric_limits<double>::infinity();
+		std::vector<std::tuple<double, size_t, size_t>> pairs;
+		for (size_t i = 0; i < n; ++i)
+			for (size_t j = 0; j < m; ++j) {
+				const double d = (newPoints[i] - oldPoints[j]).norm();
+				if (d < radius) pairs.emplace_back(d, i, j);
+			}
+		std::sort(pairs.begin(), pairs.end());
+		std::vector<int>  keys(n, -1);
+		std::vector<bool> used(m, false);
+		for (const auto& [d, i, j] : pairs)
+			if (keys[i] < 0 && !used[j]) keys[i] = oldKeys[j], used[j] = true;
+		// fresh keys: the smallest ones not carried by any old point (an unmatched old key would hand its
+		// impulse to a point elsewhere)
+		std::set<int> taken(oldKeys.begin(), oldKeys.begin() + long(m));
+		int           next = firstKey;
+		for (int& k : keys)
+			if (k < 0) {
+				while (taken.count(next)) ++next;
+				k = next++;
+			}
+		return keys;
 	}
 
 } // namespace geometry

@@ -28,5 +28,11 @@ namespace geometry {
 	std::vector<int> planeContactVertices(
 	        const std::vector<double>& distances, const std::vector<Vec3>& vertices, const Vec3& normal, double alert, int maxPoints, const std::vector<int>& previous = {});
 
+	// Identities for contact points recomputed from scratch each step (cell-cell contacts): a new point takes
+	// the key of the previous step's point nearest to it if that one is closer than half the spacing of the
+	// new points (each old key used once, closest pairs first), else a key not used before.  Warm starts
+	// then follow the material points instead of the order in which a polygon clipping lists them.
+	std::vector<int> carryKeys(const std::vector<Vec3>& oldPoints, const std::vector<int>& oldKeys, const std::vector<Vec3>& newPoints, int firstKey);
+
 } // namespace geometry
 } // namespace bcm

@@ -67,6 +67,8 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 	const bool     hasHint = !g.points1.empty();
 	const Vector3r hint    = g.normal;
 	const auto     c       = bcm::geometry::cellPairContact(A, B, alert, hasHint ? &hint : nullptr);
+	const std::vector<Vector3r> oldPoints = g.points1;
+	const std::vector<int>      oldKeys   = g.keys;
 	g.points1.clear();
 	g.points2.clear();
 	g.weights.clear();
@@ -75,11 +77,11 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 	if (!c.touching) return false;
 	g.normal  = c.normal;
 	g.tangent = bcm::geometry::someTangent(c.normal);
+	g.keys = bcm::geometry::carryKeys(oldPoints, oldKeys, c.pointsA, keyOffset);
 	for (size_t k = 0; k < c.pointsA.size(); ++k) {
 		g.points1.push_back(c.pointsA[k]);
 		g.points2.push_back(c.pointsB[k]);
 		g.weights.push_back(1);
-		g.keys.push_back(keyOffset + int(k));
 	}
 	return true;
 }

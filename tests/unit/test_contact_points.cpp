@@ -211,3 +211,59 @@ TEST(CellPairContact, FaceEdgeAndVertexLandings)
 	// a corner beside the face, not above it: no ghost contact
 	EXPECT_FALSE(cellPairContact(A, cubeShape(Vec3(1.2, 0, 1.01), 1), 0.05).touching);
 }
+
+TEST(CellPairContact, EveryOverlappingVertexOfATiltedEdgeIsAPoint)
+{
+	// B's lowest edge sinks 1e-3 into A's top face and is tilted by 1e-6 rad: its two ends are 1e-6 apart in
+	// height, far more than the alert distance, yet both overlap A and must both be contact points
+	const ConvexShape A  = cubeShape(Vec3(0, 0, 0), 1);
+	const Eigen::Matrix3d R = (Eigen::AngleAxisd(1e-6, Vec3::UnitY()) * Eigen::AngleAxisd(M_PI / 4, Vec3::UnitX())).toRotationMatrix();
+	ConvexShape           B = cubeShape(Vec3(0, 0, 0), 1, R);
+	double                low = 1e9;
+	for (const Vec3& v : B.vertices) low = std::min(low, v.z());
+	for (Vec3& v : B.vertices) v += Vec3(0, 0, 1 - 1e-3 - low);
+	const PairContact c = cellPairContact(A, B, 1e-12);
+	ASSERT_TRUE(c.touching);
+	EXPECT_EQ(c.pointsA.size(), 2u);
+	for (size_t k = 0; k < c.pointsA.size(); ++k) EXPECT_LT((c.pointsB[k] - c.pointsA[k]).dot(c.normal), -0.9e-3);
+}
+
+TEST(CellPairContact, HeightsOnAPolygonalFaceAreExact)
+{
+	// a hexagonal prism standing 0.01 above a tilted cube face: its many-vertex faces must get outward
+	// normals (a fan sorted by angle from the first vertex), so the point heights are on the real faces
+	ConvexShape P;
+	for (int z = 0; z < 2; ++z)
+		for (int k = 0; k < 6; ++k) P.vertices.emplace_back(0.3 * std::cos(k * M_PI / 3), 0.3 * std::sin(k * M_PI / 3), 1.01 + 0.5 * z);
+	for (int k = 1; k + 1 < 6; ++k) {
+		P.triangles.push_back({ 0, k + 1, k });
+		P.triangles.push_back({ 6, 6 + k, 6 + k + 1 });
+	}
+	for (int k = 0; k < 6; ++k) {
+		const int a = k, b = (k + 1) % 6;
+		P.triangles.push_back({ a, b, 6 + b });
+		P.triangles.push_back({ a, 6 + b, 6 + a });
+	}
+	const ConvexShape A = cubeShape(Vec3(-0.5, -0.5, 0), 1);
+	const PairContact c = cellPairContact(A, P, 0.05);
+	ASSERT_TRUE(c.touching);
+	EXPECT_EQ(c.pointsA.size(), 6u);
+	for (size_t k = 0; k < c.pointsA.size(); ++k) {
+		EXPECT_NEAR(c.pointsA[k].z(), 1.0, 1e-12);
+		EXPECT_NEAR(c.pointsB[k].z(), 1.01, 1e-12);
+	}
+}
+
+TEST(CarryKeys, PointsKeepTheirIdentityWhateverTheOrder)
+{
+	const std::vector<Vec3> old { Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0) };
+	const std::vector<int>  oldKeys { 7, 3, 5 };
+	// the same points, moved a little and listed in another order, plus a new one
+	const std::vector<Vec3> now { Vec3(0.01, 1, 0), Vec3(1, 1, 0), Vec3(0, 0.01, 0), Vec3(1.01, 0, 0) };
+	const std::vector<int>  keys = carryKeys(old, oldKeys, now, 0);
+	EXPECT_EQ(keys, (std::vector<int> { 5, 0, 7, 3 }));
+	// a point that moved farther than half the new spacing gets a fresh key, never an old one
+	const std::vector<int> far = carryKeys(old, oldKeys, { Vec3(0.6, 0.6, 0), Vec3(0.6, 0.9, 0) }, 3);
+	EXPECT_EQ(far, (std::vector<int> { 4, 6 }));
+	EXPECT_EQ(carryKeys({}, {}, { Vec3(0, 0, 0), Vec3(1, 0, 0) }, 2), (std::vector<int> { 2, 3 }));
+}

@@ -94,17 +94,13 @@ class HeapOfFailedCells(unittest.TestCase):
         self.assertGreater(budget["collision"] + budget["friction"], 0.3 * abs(budget["gravWork"]))
 
 
-if __name__ == "__main__":
-    unittest.main()
-
-
 class StableHeap(unittest.TestCase):
     def test_particle_without_strength_settles_into_a_stable_heap(self):
         p = failed_particle_on_plane()
         O.dt = 4e-5
         O.trackEnergy = True
         vmax = 0.0
-        for _ in range(1200):
+        for _ in range(2000):  # the last sliding cell stops after ~75 ms
             O.step()
             vmax = max(vmax, max(O.bodies[i].state.vel.norm() + O.bodies[i].state.angVel.norm() * p.diameter for i in p.cell_ids))
         penetration = O.engines[-1].maxPenetration
@@ -140,3 +136,7 @@ class SlidingOnACell(unittest.TestCase):
         self.assertEqual(len(cell_contacts()), 1)
         self.assertEqual(len(cell_contacts()[0].geom.points1), 4)
         self.assertLess(abs(block.state.pos[2] - 0.5 * a), 1e-12)
+
+
+if __name__ == "__main__":
+    unittest.main()
