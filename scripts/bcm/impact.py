@@ -1,0 +1,242 @@
+"""The impact test (MODEL.md §4-§5): a bonded-cell particle hits a rigid horizontal plane at speed v.
+
+The free fall from the release height 2R is ballistic (no contact, no rotation): it is not stepped.
+The run starts at the instant of contact, lowest vertex on the plane, every cell moving down at v, which
+is the exact state the fall from 2R with the release speed sqrt(v² - 4gR) reaches. It stops by itself
+when the impact is over (see `ImpactSettings.quiet`), and returns one flat dict of inputs and outputs.
+"""
+import dataclasses
+import math
+import sys
+import time
+
+from yade import O
+from yade.wrapper import BondedCellMat
+
+from . import checks, scene
+from .fragments import Fragments
+from .particle import build_particle
+from .vtk import VTKWriter
+from bcmpost.quantities import impact_quantities, normalised_stress
+
+GRAVITY = 9.81
+
+
+def collision_duration(diameter, density, young):
+    """The time an elastic wave needs to cross the particle, D sqrt(ρ/E) [s]: how long a real collision
+    takes to load the whole particle, used as the default time step (MODEL.md §3)."""
+    return diameter * math.sqrt(density / young)
+
+
+@dataclasses.dataclass
+class ImpactSettings:
+    """Inputs of one impact; defaults are the paper's where it gives them (MODEL.md §4), else README's.
+
+    velocity [m/s]; cells; seed (tessellation and orientation); diameter [m]; density [kg/m³];
+    young [Pa] (only sets the default dt); Cn, Ct [Pa]; Gfn, Gft [J/m²]; mu (cell-cell), mu_plane;
+    en, et (every contact); dt [s] (None: collision_duration); tol, max_sweeps (NLGS);
+    points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    over when, over the last `window`, no interface failed and contacts dissipated less than
+    quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
+    seconds on the plane); failing that, the run stops at max_time after contact.
+    """
+    velocity: float = 6.0
+    cells: int = 100
+    seed: int = 0
+    diameter: float = 1e-3
+    density: float = 2500.0
+    young: float = 70e9
+    Cn: float = 1e6
+    Ct: float = 1e6
+    Gfn: float = 1.0
+    Gft: float = 1.0
+    mu: float = 0.4
+    mu_plane: float = 0.4
+    en: float = 0.0
+    et: float = 0.0
+    dt: float = None
+    tol: float = 1e-4
+    max_sweeps: int = 1000
+    points_per_interface: int = 3
+    quiet: float = 1e-3
+    window: float = None
+    max_time: float = None
+    shape: str = "icosahedron"
+
+    def checked(self):
+        """A copy with every value validated (ValueError naming the parameter) and defaults resolved."""
+        c = dataclasses.replace(self)
+        c.velocity = checks.positive("velocity", c.velocity)
+        c.cells = checks.integer("cells", c.cells, 1, 10**6)
+        c.seed = checks.integer("seed", c.seed, 0)
+        c.diameter = checks.positive("diameter", c.diameter)
+        c.density = checks.positive("density", c.density)
+        c.young = checks.positive("young", c.young)
+        for name in ("Cn", "Ct", "Gfn", "Gft", "mu", "mu_plane"):
+            setattr(c, name, checks.non_negative(name, getattr(c, name)))
+        c.en = checks.real("en", c.en, 0, 1)
+        c.et = checks.real("et", c.et, -1, 1)
+        c.tol = checks.positive("tol", c.tol)
+        c.max_sweeps = checks.integer("max_sweeps", c.max_sweeps, 1)
+        c.points_per_interface = checks.integer("points_per_interface", c.points_per_interface, 3)
+        c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
+        if c.shape not in ("icosahedron", "sphere"):
+            raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
+        lowest = math.sqrt(4 * GRAVITY * 0.5 * c.diameter)
+        if c.velocity < lowest:
+            raise ValueError("velocity = %g m/s is invalid: falling from 2R = %g m the particle reaches at least "
+                             "sqrt(4 g R) = %.4g m/s" % (c.velocity, c.diameter, lowest))
+        c.dt = collision_duration(c.diameter, c.density, c.young) if c.dt is None else checks.positive("dt", c.dt)
+        transit = c.diameter / c.velocity
+        c.window = transit if c.window is None else checks.positive("window", c.window)
+        c.max_time = 20 * transit if c.max_time is None else checks.positive("max_time", c.max_time)
+        if c.max_time < c.window:
+            raise ValueError("max_time = %g s is invalid: must be at least the window (%g s)" % (c.max_time, c.window))
+        return c
+
+
+def _exchanged():
+    """Energy contacts have taken from the motion so far, sliding friction excepted [J]."""
+    e = O.energy
+    return sum(e[k] for k in ("collision", "fracture", "interfaceStored") if k in e.keys())
+
+
+class _Progress:
+    """One stderr line every few seconds of wall time."""
+
+    def __init__(self, stream, every=5.0):
+        self.stream, self.every, self.last = stream, every, time.perf_counter()
+
+    def __call__(self, text, force=False):
+        now = time.perf_counter()
+        if self.stream and (force or now - self.last >= self.every):
+            self.stream.write("impact: %s\n" % text)
+            self.stream.flush()
+            self.last = now
+
+
+def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_every=20):
+    """Runs one impact in a fresh scene (O.reset()) and returns its results (a flat dict, see README).
+
+    history_every > 0 records the energy terms every that many steps under "history"; vtk_dir: ParaView
+    snapshots every vtk_every steps (and of the first and last state) into that folder."""
+    s = (settings or ImpactSettings()).checked()
+    wall0 = time.perf_counter()
+    O.reset()
+    material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et)
+    particle = build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=s.seed, material=material,
+                              orientation="random")
+    scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
+    scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
+    O.engines = scene.engines(gravity=(0, 0, -GRAVITY), tolerance=s.tol, max_sweeps=s.max_sweeps,
+                              points_per_interface=s.points_per_interface)
+    O.dt = s.dt
+    O.trackEnergy = True
+    O.timingEnabled = True
+    solver = O.engines[-1]
+    W_k_minus = 0.5 * particle.mass * s.velocity ** 2
+    initial = scene.kinetic_energy()
+    fragments = Fragments(particle)
+    vtk = VTKWriter(particle, vtk_dir, fragments) if vtk_dir else None
+    if vtk:
+        vtk_every = checks.integer("vtk_every", vtk_every, 1)
+        vtk.write()
+    build_time = time.perf_counter() - wall0
+
+    window_steps = max(20, int(math.ceil(s.window / s.dt)))
+    max_steps = max(window_steps, int(math.ceil(s.max_time / s.dt)))
+    ring = [(0.0, 0)] * (window_steps + 1)  # (exchanged, failed) of the last window_steps + 1 steps
+    history = {"t": [], "failed": []}
+    say = _Progress(progress)
+    end = "time limit"
+    steps = 0
+    while steps < max_steps:
+        O.step()
+        steps += 1
+        ring[steps % len(ring)] = (_exchanged(), solver.nFailed)
+        if vtk and steps % vtk_every == 0:
+            vtk.write()
+        if history_every and (steps % history_every == 0 or steps == 1):
+            _record(history, steps * s.dt, solver.nFailed)
+        if steps > window_steps:
+            then = ring[(steps + 1) % len(ring)]
+            now = ring[steps % len(ring)]
+            if now[1] == then[1] and now[0] - then[0] <= s.quiet * W_k_minus:
+                end = "quiet"
+                break
+        say("step %d (t = %.4g s), %d/%d interfaces failed, %d sweeps in the last step, %.0f s"
+            % (steps, steps * s.dt, solver.nFailed, len(particle.interfaces), solver.sweeps, time.perf_counter() - wall0))
+    if history_every and history["t"][-1] != steps * s.dt:
+        _record(history, steps * s.dt, solver.nFailed)
+    if end != "quiet":
+        sys.stderr.write("impact: WARNING: the impact was still going on at max_time = %g s (%d steps); W_k_plus is "
+                         "measured then\n" % (s.max_time, steps))
+    if solver.unconvergedSteps:
+        sys.stderr.write("impact: WARNING: NLGS stopped at max_sweeps = %d above tol = %g in %d of %d steps: the results "
+                         "carry solver error (raise --max-sweeps or --tol)\n" % (s.max_sweeps, s.tol, solver.unconvergedSteps, steps))
+
+    if vtk and steps % vtk_every:
+        vtk.write()
+    fragments.update()
+    budget = scene.energy_budget(initial)
+    W_k_plus = scene.kinetic_energy()
+    out = {k: getattr(s, k) for k in (f.name for f in dataclasses.fields(s))}
+    out.update({
+        "N_cells": particle.n_cells,
+        "N_interfaces": len(particle.interfaces),
+        "mass": particle.mass,
+        "release_height": s.diameter,
+        "release_velocity": math.sqrt(s.velocity ** 2 - 2 * GRAVITY * s.diameter),
+        "W_k_minus": W_k_minus,
+        "W_k_plus": W_k_plus,
+        "W_f": solver.paperFractureEnergy,
+        "W_fracture_stored": budget["fracture"],
+        "W_stored": budget["interfaceStored"],
+        "W_friction": budget["friction"],
+        "W_collision": budget["collision"],
+        "W_gravity": -budget["gravWork"],
+        "W_inertia_rotation": budget["inertiaRotation"],
+        "s_total": particle.total_interface_area,
+        "s_failed": solver.failedArea,
+        "N_failed": solver.nFailed,
+        "N_f": fragments.count,
+        "fragment_masses": fragments.masses(),
+        "largest_fragment_fraction": fragments.largest_fraction(),
+    })
+    out.update(impact_quantities(W_k_minus, W_k_plus, out["W_f"], out["s_total"], out["s_failed"], s.Gfn))
+    out.update({
+        "normalised_stress": normalised_stress(s.Cn, out["s_total"], s.dt, particle.mass, s.velocity),
+        "collision_duration": collision_duration(s.diameter, s.density, s.young),
+        "steps": steps,
+        "simulated_time": steps * s.dt,
+        "sweeps_total": solver.totalSweeps,
+        "unconverged_steps": solver.unconvergedSteps,
+        "max_penetration": solver.maxPenetration,
+        "energy_closure_error": budget["closure_error"],
+        "end_criterion": end,
+        "window_steps": window_steps,
+    })
+    wall = time.perf_counter() - wall0
+    engine_s = [1e-9 * e.execTime for e in O.engines]
+    out.update({
+        "wall_time_s": wall,
+        "time_build_s": build_time,
+        "time_detection_s": engine_s[1] + engine_s[2],
+        "time_solver_s": engine_s[3],
+        "time_python_s": wall - build_time - sum(engine_s),
+    })
+    if history_every:
+        out["history"] = history
+    say("done: %s after %d steps, D_w = %.4f, N_f = %d, e_k2 = %.4f, %.1f s" % (end, steps, out["D_w"], out["N_f"], out["e_k2"], wall), force=True)
+    return out
+
+
+def _record(history, t, failed):
+    history["t"].append(t)
+    history["failed"].append(failed)
+    for name in scene.ENERGY_TERMS:
+        history.setdefault(name, []).append(O.energy[name] if name in O.energy.keys() else 0.0)
+
+
+#: keys of run()'s result that vary between identical runs (measured times)
+TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_python_s")

@@ -1,0 +1,99 @@
+"""Impact test (the main job): a bonded-cell particle dropped on a rigid plane; one JSON object out.
+
+    scripts/yade-bcm -n -x scripts/impact.py [options]
+
+Defaults are the paper's (100 cells, D = 1 mm, C_n = C_t = 1 MPa, G_f = 1 J/m², μ_plane = 0.4,
+e = 0) and the README's for what the paper leaves open (density 2500 kg/m³, μ = 0.4, tol 1e-4, the
+time step = the elastic collision duration D sqrt(ρ/E) with E = 70 GPa, the "quiet" end criterion).
+Progress goes to stderr; the JSON to --out (or stdout).
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import bcm.checks
+from bcm.impact import ImpactSettings, run
+
+D = ImpactSettings()
+parser = argparse.ArgumentParser(prog="impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+add = parser.add_argument
+add("--velocity", type=float, default=D.velocity, help="impact speed v [m/s] (default %(default)s)")
+add("--cells", type=int, default=D.cells, help="number of Voronoi cells (default %(default)s)")
+add("--seed", type=int, default=D.seed, help="tessellation and orientation seed (default %(default)s)")
+add("--diameter", type=float, default=D.diameter, help="particle diameter D [m] (default %(default)s)")
+add("--density", type=float, default=D.density, help="density [kg/m^3] (default %(default)s)")
+add("--young", type=float, default=D.young, help="Young's modulus E [Pa], sets the default dt (default %(default)s)")
+add("--Cn", type=float, default=D.Cn, help="normal strength C_n [Pa] (default %(default)s)")
+add("--Ct", type=float, default=D.Ct, help="tangential strength C_t [Pa] (default %(default)s)")
+add("--Gf", type=float, help="fracture energy G_f [J/m^2] for both modes (default %s)" % D.Gfn)
+add("--Gfn", type=float, help="normal fracture energy [J/m^2] (default: --Gf)")
+add("--Gft", type=float, help="tangential fracture energy [J/m^2] (default: --Gf)")
+add("--psi", type=float, help="C_t/C_n; sets --Ct from --Cn")
+add("--mu", type=float, default=D.mu, help="friction between cells no longer bonded (default %(default)s)")
+add("--mu-plane", type=float, default=D.mu_plane, help="particle-plane friction (default %(default)s)")
+add("--en", type=float, default=D.en, help="normal restitution of every contact, in [0, 1] (default %(default)s)")
+add("--et", type=float, default=D.et, help="tangential restitution, in [-1, 1] (default %(default)s)")
+add("--dt", type=float, help="time step = collision duration [s] (default: D sqrt(density/young))")
+add("--tol", type=float, default=D.tol, help="NLGS tolerance (default %(default)s)")
+add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
+add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
+add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")
+add("--window", type=float, help="window of the end criterion [s] (default D/v)")
+add("--max-time", type=float, help="stop at this time after contact at the latest [s] (default 20 D/v)")
+add("--shape", default=D.shape, choices=("icosahedron", "sphere"), help="particle shape (default %(default)s)")
+add("--vtk", metavar="DIR", help="ParaView snapshots every --vtk-every steps into DIR (open DIR/run.pvd)")
+add("--vtk-every", type=int, default=20, help="steps between snapshots (default %(default)s)")
+add("--out", metavar="FILE.json", help="write the JSON here (default: stdout)")
+add("--plot", metavar="FILE.png", help="also plot the energy budget over time into this PNG")
+add("--history", type=int, default=0, metavar="K", help="record the energies every K steps in the JSON (default: off; 10 with --plot)")
+args = parser.parse_args(sys.argv[1:])
+
+
+def fail(message):
+    sys.stderr.write("impact.py: error: %s\n" % message)
+    sys.exit(2)
+
+
+def writable(option, path):
+    """Checked before the run, so that no run is lost to a bad path."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+        fail("%s %s: cannot write there (folder missing or not writable)" % (option, path))
+
+
+for option, path in (("--out", args.out), ("--plot", args.plot)):
+    if path:
+        writable(option, path)
+Gf = D.Gfn if args.Gf is None else args.Gf
+settings = ImpactSettings(
+    velocity=args.velocity, cells=args.cells, seed=args.seed, diameter=args.diameter, density=args.density,
+    young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
+    Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
+    mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, tol=args.tol, max_sweeps=args.max_sweeps,
+    points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
+    shape=args.shape)
+try:
+    settings = settings.checked()
+    if args.psi is not None:
+        bcm.checks.non_negative("--psi", args.psi)
+    bcm.checks.integer("--vtk-every", args.vtk_every, 1)
+    bcm.checks.integer("--history", args.history, 0)
+except (ValueError, TypeError) as e:
+    name = str(e).split(" ")[0]
+    fail("%s%s" % ("" if name.startswith("--") else "--%s: " % name.replace("_", "-"), e))
+
+history_every = args.history or (10 if args.plot else 0)
+result = run(settings, history_every=history_every, vtk_dir=args.vtk, vtk_every=args.vtk_every)
+text = json.dumps(result, allow_nan=False)
+if args.out:
+    with open(args.out, "w") as f:
+        f.write(text + "\n")
+    sys.stderr.write("impact: results in %s\n" % args.out)
+else:
+    print(text)
+if args.plot:
+    from bcmpost.figures import energy_budget_plot
+    energy_budget_plot(result, args.plot)
+    sys.stderr.write("impact: energy budget plot in %s\n" % args.plot)

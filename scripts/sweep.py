@@ -1,0 +1,141 @@
+#!/usr/bin/python3
+"""Parameter sweep of impacts: a grid of runs of scripts/impact.py in parallel, one JSON line per run.
+
+    scripts/sweep.py RESULTS.jsonl [--velocity V ...] [--Gf G ...] [--Cn C ...] [--psi P ...] [--mu M ...]
+                     [--cells N ...] [--seeds 0-9] [--jobs 2] [-- more impact.py options]
+
+Each finished run is appended to RESULTS.jsonl at once (one line, flushed and synced), by this process
+only, so an interrupted sweep loses at most the runs in progress. Run again with the same arguments to
+resume: runs already in the file (same grid point, seed and extra options) are skipped. Needs no YADE
+itself: each run is a separate `scripts/yade-bcm -n -x scripts/impact.py` process (one per core).
+"""
+import argparse
+import itertools
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+
+HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
+
+#: grid axes: (option of this script, option of impact.py, key in the results)
+AXES = (("velocity", "--velocity", "velocity"), ("Gf", "--Gf", "Gfn"), ("Cn", "--Cn", "Cn"), ("psi", "--psi", None),
+        ("mu", "--mu", "mu"), ("cells", "--cells", "cells"))
+
+
+def seeds_of(text):
+    """'0-9' or '0,3,5' or '4' -> list of seeds."""
+    out = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        try:
+            lo, hi = int(a), int(b or a)
+        except ValueError:
+            raise argparse.ArgumentTypeError("--seeds %r: expected e.g. 0-9 or 0,3,5" % text)
+        if lo < 0 or hi < lo:
+            raise argparse.ArgumentTypeError("--seeds %r: seeds are integers >= 0, ranges lo-hi with lo <= hi" % text)
+        out.extend(range(lo, hi + 1))
+    return sorted(set(out))
+
+
+def run_key(point, seed, extra):
+    """Identity of a run in the results file."""
+    return json.dumps({"grid": point, "seed": seed, "extra": list(extra)}, sort_keys=True)
+
+
+def finished_keys(path):
+    """Keys of the runs already in the results file; a line cut short by a crash is ignored."""
+    keys = set()
+    if not os.path.exists(path):
+        return keys
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            try:
+                keys.add(json.loads(line)["run_key"])
+            except (ValueError, KeyError):
+                sys.stderr.write("sweep: ignoring line %d of %s (incomplete or not a run)\n" % (n, path))
+    return keys
+
+
+def one_run(point, seed, extra, workdir):
+    """Runs impact.py for one grid point and seed; returns its result dict (or raises with its stderr)."""
+    out = os.path.join(workdir, "run-%d-%s.json" % (seed, abs(hash((json.dumps(point, sort_keys=True), tuple(extra))))))
+    cmd = [os.path.join(HERE, "yade-bcm"), "-n", "-x", os.path.join(HERE, "impact.py"), "--seed", str(seed), "--out", out]
+    for name, option, _ in AXES:
+        if point.get(name) is not None:
+            cmd += [option, repr(point[name])]
+    cmd += list(extra)
+    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError("impact.py failed (exit %d) for %s seed %d:\n%s" % (p.returncode, point, seed, p.stderr[-2000:]))
+    with open(out) as f:
+        result = json.load(f)
+    os.unlink(out)
+    return result
+
+
+def main(argv):
+    parser = argparse.ArgumentParser(prog="sweep.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("results", help="results file (JSON lines), appended to")
+    for name, option, _ in AXES:
+        kind = int if name == "cells" else float
+        parser.add_argument("--" + name, type=kind, nargs="+", help="values of impact.py %s (default: its default)" % option)
+    parser.add_argument("--seeds", type=seeds_of, default=[0], help="seeds, e.g. 0-9 (default 0)")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: the number of cores)")
+    parser.add_argument("--dry-run", action="store_true", help="list the runs still to do and stop")
+    parser.add_argument("extra", nargs="*", help="after --: options passed to every impact.py run")
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error("--jobs %d is invalid: must be >= 1" % args.jobs)
+    folder = os.path.dirname(os.path.abspath(args.results))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+        parser.error("results file %s: folder missing or not writable" % args.results)
+    axes = [(name, getattr(args, name) or [None]) for name, _, _ in AXES]
+    grid = [dict(zip([a for a, _ in axes], values)) for values in itertools.product(*[v for _, v in axes])]
+    done = finished_keys(args.results)
+    todo = [(p, s) for p in grid for s in args.seeds if run_key(p, s, args.extra) not in done]
+    total = len(grid) * len(args.seeds)
+    sys.stderr.write("sweep: %d runs in the grid, %d already in %s, %d to do on %d cores\n"
+                     % (total, total - len(todo), args.results, len(todo), args.jobs))
+    if args.dry_run:
+        for p, s in todo:
+            print(json.dumps({"grid": p, "seed": s}))
+        return 0
+    lock = threading.Lock()
+    failures = 0
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="bcm-sweep-") as workdir, ThreadPoolExecutor(args.jobs) as pool:
+        futures = {pool.submit(one_run, p, s, args.extra, workdir): (p, s) for p, s in todo}
+        try:
+            for k, fut in enumerate(as_completed(futures), 1):
+                p, s = futures[fut]
+                try:
+                    result = fut.result()
+                except RuntimeError as e:
+                    failures += 1
+                    sys.stderr.write("sweep: %s\n" % e)
+                    continue
+                result["run_key"] = run_key(p, s, args.extra)
+                result["grid"] = p
+                with lock, open(args.results, "a") as f:
+                    f.write(json.dumps(result, allow_nan=False) + "\n")
+                    f.flush()
+                    os.fsync(f.fileno())
+                elapsed = time.perf_counter() - t0
+                sys.stderr.write("sweep: %d/%d done (%s, seed %d: D_w = %.3f, N_f = %d, %.0f s), %.0f s elapsed, ~%.0f s left\n"
+                                 % (k, len(todo), {a: v for a, v in p.items() if v is not None}, s, result["D_w"], result["N_f"],
+                                    result["wall_time_s"], elapsed, elapsed / k * (len(todo) - k)))
+        except KeyboardInterrupt:
+            sys.stderr.write("sweep: interrupted; finished runs are in %s, run the same command to resume\n" % args.results)
+            for fut in futures:
+                fut.cancel()
+            raise
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,125 @@
+"""The impact driver: outputs and their definitions, damage against speed, sweeps that resume, and the
+regression check against data/reference_impacts.jsonl."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
+from bcmpost.regression import inputs_of, load_reference, mismatches
+
+HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
+REPO = os.path.normpath(os.path.join(HERE, "..", ".."))
+SCRIPTS = os.path.join(REPO, "scripts")
+REQUIRED = ("W_k_minus", "W_k_plus", "W_f", "W_c", "W_stored", "W_friction", "W_collision", "s_total", "s_failed", "D_w",
+            "eta", "omega", "e_k2", "chi", "N_cells", "N_interfaces", "N_failed", "N_f", "fragment_masses",
+            "largest_fragment_fraction", "dt", "steps", "sweeps_total", "simulated_time", "wall_time_s",
+            "energy_closure_error", "end_criterion", "unconverged_steps")
+SMALL = dict(cells=12, window=2e-5)
+
+_cache = {}
+
+
+def small_impact(velocity, seed=0):
+    key = (velocity, seed)
+    if key not in _cache:
+        _cache[key] = run(ImpactSettings(velocity=velocity, seed=seed, **SMALL), progress=None)
+    return _cache[key]
+
+
+class Outputs(unittest.TestCase):
+    def test_every_output_is_there_and_follows_its_definition(self):
+        r = small_impact(6.0)
+        for key in REQUIRED + tuple(ImpactSettings.__dataclass_fields__):
+            self.assertIn(key, r)
+        json.dumps(r, allow_nan=False)  # no NaN or inf
+        self.assertAlmostEqual(r["W_k_minus"], 0.5 * r["mass"] * 6.0 ** 2, delta=1e-15 * r["W_k_minus"])
+        self.assertAlmostEqual(r["eta"], r["D_w"] / r["omega"], delta=1e-12 * r["eta"])  # one G_f: η = D_w/ω
+        self.assertAlmostEqual(r["D_w"], r["s_failed"] / r["s_total"], delta=1e-15)
+        self.assertAlmostEqual(r["e_k2"], r["W_k_plus"] / r["W_k_minus"], delta=1e-15)
+        self.assertAlmostEqual(r["chi"], r["W_k_plus"] / r["W_f"], delta=1e-12 * r["chi"])
+        self.assertAlmostEqual(r["W_c"], r["W_k_minus"] - r["W_k_plus"] - r["W_f"], delta=1e-15 * r["W_k_minus"])
+        self.assertLess(r["energy_closure_error"], 1e-9)
+        self.assertEqual(r["end_criterion"], "quiet")
+        self.assertAlmostEqual(sum(r["fragment_masses"]), r["mass"], delta=1e-12 * r["mass"])
+        self.assertEqual(len(r["fragment_masses"]), r["N_f"])
+        self.assertEqual(r["dt"], collision_duration(1e-3, 2500, 70e9))
+        self.assertAlmostEqual(r["simulated_time"], r["steps"] * r["dt"], delta=1e-15)
+
+    def test_damage_grows_with_the_impact_speed_from_zero(self):
+        damage = [small_impact(v, seed=1)["D_w"] for v in (0.5, 4.0, 10.0)]
+        self.assertEqual(damage[0], 0.0)
+        self.assertLess(damage[0], damage[1])
+        self.assertLess(damage[1], damage[2])
+
+    def test_bad_settings_name_the_parameter(self):
+        for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
+                             (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn")):
+            with self.assertRaises(ValueError) as e:
+                ImpactSettings(**kwargs).checked()
+            self.assertTrue(str(e.exception).startswith(name + " "), str(e.exception))
+
+
+class Script(unittest.TestCase):
+    def yade(self, *args):
+        return subprocess.run([os.path.join(SCRIPTS, "yade-bcm"), "-n", "-x", os.path.join(SCRIPTS, "impact.py")] + list(args),
+                              capture_output=True, text=True)
+
+    def test_command_line_writes_the_json_and_the_plot(self):
+        with tempfile.TemporaryDirectory() as d:
+            out, png = os.path.join(d, "r.json"), os.path.join(d, "r.png")
+            p = self.yade("--cells", "8", "--velocity", "5", "--window", "1e-5", "--out", out, "--plot", png)
+            self.assertEqual(p.returncode, 0, p.stderr[-1500:])
+            with open(out) as f:
+                r = json.load(f)
+            self.assertEqual((r["cells"], r["velocity"]), (8, 5.0))
+            self.assertGreater(len(r["history"]["t"]), 2)
+            self.assertGreater(os.path.getsize(png), 10000)
+
+    def test_bad_options_are_reported_before_the_run(self):
+        p = self.yade("--max-sweeps", "0")
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("--max-sweeps", p.stderr)
+        p = self.yade("--out", "/nonexistent/folder/r.json")
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("cannot write", p.stderr)
+
+
+class Sweep(unittest.TestCase):
+    def test_an_interrupted_sweep_resumes_without_losing_or_repeating_runs(self):
+        with tempfile.TemporaryDirectory() as d:
+            results = os.path.join(d, "runs.jsonl")
+            cmd = ["/usr/bin/python3", os.path.join(SCRIPTS, "sweep.py"), results, "--velocity", "3", "6", "--cells", "6",
+                   "--seeds", "0", "--jobs", "2", "--", "--window", "1e-5"]
+            # first sweep: one run only, then a line cut short, as an interruption during a write leaves it
+            first = subprocess.run(cmd[:4] + ["3"] + cmd[6:], capture_output=True, text=True)
+            self.assertEqual(first.returncode, 0, first.stderr[-1500:])
+            with open(results, "a") as f:
+                f.write('{"velocity": 6.0, "D_w"')
+            again = subprocess.run(cmd, capture_output=True, text=True)
+            self.assertEqual(again.returncode, 0, again.stderr[-1500:])
+            self.assertIn("1 already in", again.stderr)
+            with open(results) as f:
+                runs = [json.loads(line) for line in f if line.strip().endswith("}")]
+            self.assertEqual(sorted(r["velocity"] for r in runs), [3.0, 6.0])
+            third = subprocess.run(cmd, capture_output=True, text=True)
+            self.assertIn("0 to do", third.stderr)
+
+
+class Regression(unittest.TestCase):
+    def test_reference_impacts_are_reproduced_and_a_perturbation_is_caught(self):
+        refs = load_reference(os.path.join(REPO, "data", "reference_impacts.jsonl"))
+        self.assertGreaterEqual(len(refs), 3)
+        for ref in refs:
+            result = run(ImpactSettings(**inputs_of(ref)), progress=None)
+            self.assertEqual(mismatches(ref, result), [], "physics drifted from data/ for %s" % inputs_of(ref))
+        # the check is sensitive: 2 % weaker interfaces change the outcome of the damaging reference
+        damaging = max(refs, key=lambda r: r["D_w"] if r["D_w"] < 0.9 else -1)
+        inputs = dict(inputs_of(damaging), Cn=0.98 * damaging["Cn"])
+        self.assertNotEqual(mismatches(damaging, run(ImpactSettings(**inputs), progress=None)), [])
+
+
+if __name__ == "__main__":
+    unittest.main()
