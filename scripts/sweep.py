@@ -47,8 +47,21 @@ def run_key(point, seed, extra):
     return json.dumps({"grid": point, "seed": seed, "extra": list(extra)}, sort_keys=True)
 
 
+def drop_partial_line(path):
+    """An interruption during a write leaves a last line without its newline: cut it off, so that the
+    next run starts on a line of its own."""
+    if not os.path.exists(path):
+        return
+    with open(path, "rb+") as f:
+        data = f.read()
+        if data and not data.endswith(b"\n"):
+            keep = data.rfind(b"\n") + 1
+            f.truncate(keep)
+            sys.stderr.write("sweep: dropped an incomplete last line of %s (%d bytes)\n" % (path, len(data) - keep))
+
+
 def finished_keys(path):
-    """Keys of the runs already in the results file; a line cut short by a crash is ignored."""
+    """Keys of the runs already in the results file (lines that are not complete runs are ignored)."""
     keys = set()
     if not os.path.exists(path):
         return keys
@@ -87,8 +100,10 @@ def main(argv):
     parser.add_argument("--seeds", type=seeds_of, default=[0], help="seeds, e.g. 0-9 (default 0)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: the number of cores)")
     parser.add_argument("--dry-run", action="store_true", help="list the runs still to do and stop")
-    parser.add_argument("extra", nargs="*", help="after --: options passed to every impact.py run")
-    args = parser.parse_args(argv)
+    # options after "--" go to every impact.py run (split here: argparse mixes them with the positionals)
+    extra = argv[argv.index("--") + 1:] if "--" in argv else []
+    args = parser.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
+    args.extra = extra
     if args.jobs < 1:
         parser.error("--jobs %d is invalid: must be >= 1" % args.jobs)
     folder = os.path.dirname(os.path.abspath(args.results))
@@ -96,6 +111,7 @@ def main(argv):
         parser.error("results file %s: folder missing or not writable" % args.results)
     axes = [(name, getattr(args, name) or [None]) for name, _, _ in AXES]
     grid = [dict(zip([a for a, _ in axes], values)) for values in itertools.product(*[v for _, v in axes])]
+    drop_partial_line(args.results)
     done = finished_keys(args.results)
     todo = [(p, s) for p in grid for s in args.seeds if run_key(p, s, args.extra) not in done]
     total = len(grid) * len(args.seeds)

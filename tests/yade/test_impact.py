@@ -102,10 +102,40 @@ class Sweep(unittest.TestCase):
             self.assertEqual(again.returncode, 0, again.stderr[-1500:])
             self.assertIn("1 already in", again.stderr)
             with open(results) as f:
-                runs = [json.loads(line) for line in f if line.strip().endswith("}")]
+                runs = [json.loads(line) for line in f]
             self.assertEqual(sorted(r["velocity"] for r in runs), [3.0, 6.0])
             third = subprocess.run(cmd, capture_output=True, text=True)
             self.assertIn("0 to do", third.stderr)
+
+
+class Figures(unittest.TestCase):
+    def test_plot_fits_omega_star_and_writes_every_figure_with_its_numbers(self):
+        import random
+        from bcmpost.fits import damage_form
+        rng = random.Random(1)
+        with tempfile.TemporaryDirectory() as d:
+            results = os.path.join(d, "runs.jsonl")
+            with open(results, "w") as f:
+                for v in (1.0, 2.0, 4.0, 8.0):
+                    for Gf in (0.5, 1.0):
+                        for seed in range(3):
+                            omega = v * v / Gf * (1 + 0.05 * rng.random())
+                            Dw = float(damage_form(omega, 2.0)) * (1 + 0.02 * (rng.random() - 0.5))
+                            f.write(json.dumps(dict(velocity=v, Gfn=Gf, Gft=Gf, Cn=1e6, Ct=1e6, mu=0.4, cells=100, seed=seed,
+                                                    omega=omega, D_w=Dw, eta=Dw / omega, e_k2=0.1, chi=0.5, N_f=3,
+                                                    normalised_stress=0.2)) + "\n")
+            p = subprocess.run(["/usr/bin/python3", os.path.join(SCRIPTS, "plot.py"), results, "--out", d], capture_output=True, text=True)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            for name in ("Dw_eta_vs_velocity_D_w", "Dw_eta_vs_omega_D_w", "Dw_eta_vs_omega_eta", "ek2_chi_vs_omega_chi"):
+                self.assertTrue(os.path.exists(os.path.join(d, name + ".png")), name)
+            self.assertTrue(os.path.exists(os.path.join(d, "Dw_eta_vs_velocity.csv")))
+            self.assertIn("skipped Nf_vs_cells", p.stdout)  # one cell count only
+            with open(os.path.join(d, "fits.csv")) as f:
+                fits = {row.split(",")[1]: [float(x) for x in row.split(",")[2:4]] for row in f.read().splitlines()[1:]}
+            for quantity in ("D_w", "eta"):
+                w, err = fits[quantity]
+                self.assertLess(abs(w - 2.0), 0.05, quantity)
+                self.assertLess(err, 0.05, quantity)
 
 
 class Regression(unittest.TestCase):
