@@ -38,10 +38,15 @@ add("--et", type=float, default=D.et, help="tangential restitution, in [-1, 1] (
 add("--dt", type=float, help="time step = collision duration [s] (default: D sqrt(density/young))")
 add("--tol", type=float, default=D.tol, help="NLGS tolerance (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
+add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")
+add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "random"), help="NLGS sweep order (default %(default)s)")
+add("--relaxation", type=float, default=D.relaxation, help="NLGS relaxation, in (0, 2) (default %(default)s)")
+add("--anderson", type=int, default=D.anderson, help="Anderson acceleration depth, 0: plain NLGS (default %(default)s)")
 add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
 add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")
 add("--window", type=float, help="window of the end criterion [s] (default D/v)")
 add("--max-time", type=float, help="stop at this time after contact at the latest [s] (default 20 D/v)")
+add("--end-time", type=float, help="instead: run exactly this long after contact [s] (to compare runs at one instant)")
 add("--shape", default=D.shape, choices=("icosahedron", "sphere"), help="particle shape (default %(default)s)")
 add("--vtk", metavar="DIR", help="ParaView snapshots every --vtk-every steps into DIR (open DIR/run.pvd)")
 add("--vtk-every", type=int, default=20, help="steps between snapshots (default %(default)s)")
@@ -72,8 +77,9 @@ settings = ImpactSettings(
     young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
     Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
     mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, tol=args.tol, max_sweeps=args.max_sweeps,
+    warm_start=args.warm_start, sweep_order=args.sweep_order, relaxation=args.relaxation, anderson=args.anderson,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
-    shape=args.shape)
+    end_time=args.end_time, shape=args.shape)
 try:
     settings = settings.checked()
     if args.psi is not None:

@@ -13,14 +13,11 @@ import argparse
 import itertools
 import json
 import os
-import subprocess
 import sys
-import tempfile
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 
-HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+from bcmpost import runner  # noqa: E402
 
 #: grid axes: (option of this script, option of impact.py, key in the results)
 AXES = (("velocity", "--velocity", "velocity"), ("Gf", "--Gf", "Gfn"), ("Cn", "--Cn", "Cn"), ("psi", "--psi", None),
@@ -74,21 +71,13 @@ def finished_keys(path):
     return keys
 
 
-def one_run(point, seed, extra, workdir):
-    """Runs impact.py for one grid point and seed; returns its result dict (or raises with its stderr)."""
-    out = os.path.join(workdir, "run-%d-%s.json" % (seed, abs(hash((json.dumps(point, sort_keys=True), tuple(extra))))))
-    cmd = [os.path.join(HERE, "yade-bcm"), "-n", "-x", os.path.join(HERE, "impact.py"), "--seed", str(seed), "--out", out]
+def options_of(point, seed, extra):
+    """impact.py options of one grid point and seed."""
+    options = ["--seed", str(seed)]
     for name, option, _ in AXES:
         if point.get(name) is not None:
-            cmd += [option, repr(point[name])]
-    cmd += list(extra)
-    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    if p.returncode != 0 or not os.path.exists(out):
-        raise RuntimeError("impact.py failed (exit %d) for %s seed %d:\n%s" % (p.returncode, point, seed, p.stderr[-2000:]))
-    with open(out) as f:
-        result = json.load(f)
-    os.unlink(out)
-    return result
+            options += [option, repr(point[name])]
+    return options + list(extra)
 
 
 def main(argv):
@@ -121,35 +110,28 @@ def main(argv):
         for p, s in todo:
             print(json.dumps({"grid": p, "seed": s}))
         return 0
-    lock = threading.Lock()
     failures = 0
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="bcm-sweep-") as workdir, ThreadPoolExecutor(args.jobs) as pool:
-        futures = {pool.submit(one_run, p, s, args.extra, workdir): (p, s) for p, s in todo}
-        try:
-            for k, fut in enumerate(as_completed(futures), 1):
-                p, s = futures[fut]
-                try:
-                    result = fut.result()
-                except RuntimeError as e:
-                    failures += 1
-                    sys.stderr.write("sweep: %s\n" % e)
-                    continue
-                result["run_key"] = run_key(p, s, args.extra)
-                result["grid"] = p
-                with lock, open(args.results, "a") as f:
-                    f.write(json.dumps(result, allow_nan=False) + "\n")
-                    f.flush()
-                    os.fsync(f.fileno())
-                elapsed = time.perf_counter() - t0
-                sys.stderr.write("sweep: %d/%d done (%s, seed %d: D_w = %.3f, N_f = %d, %.0f s), %.0f s elapsed, ~%.0f s left\n"
-                                 % (k, len(todo), {a: v for a, v in p.items() if v is not None}, s, result["D_w"], result["N_f"],
-                                    result["wall_time_s"], elapsed, elapsed / k * (len(todo) - k)))
-        except KeyboardInterrupt:
-            sys.stderr.write("sweep: interrupted; finished runs are in %s, run the same command to resume\n" % args.results)
-            for fut in futures:
-                fut.cancel()
-            raise
+    try:
+        tasks = [((p, s), options_of(p, s, args.extra)) for p, s in todo]
+        for k, ((p, s), result) in enumerate(runner.parallel(tasks, args.jobs), 1):
+            if isinstance(result, RuntimeError):
+                failures += 1
+                sys.stderr.write("sweep: %s\n" % result)
+                continue
+            result["run_key"] = run_key(p, s, args.extra)
+            result["grid"] = p
+            with open(args.results, "a") as f:  # the only writer: this thread
+                f.write(json.dumps(result, allow_nan=False) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            elapsed = time.perf_counter() - t0
+            sys.stderr.write("sweep: %d/%d done (%s, seed %d: D_w = %.3f, N_f = %d, %.0f s), %.0f s elapsed, ~%.0f s left\n"
+                             % (k, len(todo), {a: v for a, v in p.items() if v is not None}, s, result["D_w"], result["N_f"],
+                                result["wall_time_s"], elapsed, elapsed / k * (len(todo) - k)))
+    except KeyboardInterrupt:
+        sys.stderr.write("sweep: interrupted; finished runs are in %s, run the same command to resume\n" % args.results)
+        raise
     return 1 if failures else 0
 
 

@@ -34,11 +34,13 @@ class ImpactSettings:
 
     velocity [m/s]; cells; seed (tessellation and orientation); diameter [m]; density [kg/m³];
     young [Pa] (only sets the default dt); Cn, Ct [Pa]; Gfn, Gft [J/m²]; mu (cell-cell), mu_plane;
-    en, et (every contact); dt [s] (None: collision_duration); tol, max_sweeps (NLGS);
-    points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    en, et (every contact); dt [s] (None: collision_duration); tol, max_sweeps, warm_start,
+    sweep_order ('forward', 'alternating', 'random'), relaxation (0 < ω < 2), anderson (depth, 0: plain
+    NLGS): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
-    seconds on the plane); failing that, the run stops at max_time after contact.
+    seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
+    exactly that long after contact instead (for comparing runs at one instant).
     """
     velocity: float = 6.0
     cells: int = 100
@@ -57,10 +59,15 @@ class ImpactSettings:
     dt: float = None
     tol: float = 1e-4
     max_sweeps: int = 1000
+    warm_start: bool = True
+    sweep_order: str = "forward"
+    relaxation: float = 1.0
+    anderson: int = 6
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
     max_time: float = None
+    end_time: float = None
     shape: str = "icosahedron"
 
     def checked(self):
@@ -79,6 +86,12 @@ class ImpactSettings:
         c.tol = checks.positive("tol", c.tol)
         c.max_sweeps = checks.integer("max_sweeps", c.max_sweeps, 1)
         c.points_per_interface = checks.integer("points_per_interface", c.points_per_interface, 3)
+        if not isinstance(c.warm_start, bool):
+            raise TypeError("warm_start = %r: expected True or False" % (c.warm_start,))
+        if c.sweep_order not in ("forward", "alternating", "random"):
+            raise ValueError("sweep_order = %r is invalid: must be 'forward', 'alternating' or 'random'" % (c.sweep_order,))
+        c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
+        c.anderson = checks.integer("anderson", c.anderson, 0, 50)
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
@@ -90,6 +103,8 @@ class ImpactSettings:
         transit = c.diameter / c.velocity
         c.window = transit if c.window is None else checks.positive("window", c.window)
         c.max_time = 20 * transit if c.max_time is None else checks.positive("max_time", c.max_time)
+        if c.end_time is not None:
+            c.end_time = checks.positive("end_time", c.end_time)
         if c.max_time < c.window:
             raise ValueError("max_time = %g s is invalid: must be at least the window (%g s)" % (c.max_time, c.window))
         return c
@@ -129,7 +144,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
     O.engines = scene.engines(gravity=(0, 0, -GRAVITY), tolerance=s.tol, max_sweeps=s.max_sweeps,
-                              points_per_interface=s.points_per_interface)
+                              points_per_interface=s.points_per_interface, warmStart=s.warm_start,
+                              sweepOrder=s.sweep_order, relaxation=s.relaxation, andersonDepth=s.anderson)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True
@@ -144,7 +160,10 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     build_time = time.perf_counter() - wall0
 
     window_steps = max(20, int(math.ceil(s.window / s.dt)))
-    max_steps = max(window_steps, int(math.ceil(s.max_time / s.dt)))
+    if s.end_time is not None:
+        max_steps = max(1, int(round(s.end_time / s.dt)))
+    else:
+        max_steps = max(window_steps, int(math.ceil(s.max_time / s.dt)))
     ring = [(0.0, 0)] * (window_steps + 1)  # (exchanged, failed) of the last window_steps + 1 steps
     history = {"t": [], "failed": []}
     say = _Progress(progress)
@@ -158,7 +177,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
             vtk.write()
         if history_every and (steps % history_every == 0 or steps == 1):
             _record(history, steps * s.dt, solver.nFailed)
-        if steps > window_steps:
+        if s.end_time is None and steps > window_steps:
             then = ring[(steps + 1) % len(ring)]
             now = ring[steps % len(ring)]
             if now[1] == then[1] and now[0] - then[0] <= s.quiet * W_k_minus:
@@ -168,7 +187,9 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
             % (steps, steps * s.dt, solver.nFailed, len(particle.interfaces), solver.sweeps, time.perf_counter() - wall0))
     if history_every and history["t"][-1] != steps * s.dt:
         _record(history, steps * s.dt, solver.nFailed)
-    if end != "quiet":
+    if s.end_time is not None:
+        end = "fixed time"
+    elif end != "quiet":
         sys.stderr.write("impact: WARNING: the impact was still going on at max_time = %g s (%d steps); W_k_plus is "
                          "measured then\n" % (s.max_time, steps))
     if solver.unconvergedSteps:

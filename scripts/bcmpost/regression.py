@@ -4,7 +4,8 @@ import math
 
 #: the inputs that define a reference run (the rest of a line is its outputs)
 REFERENCE_INPUTS = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "mu", "mu_plane",
-                    "en", "et", "dt", "tol", "max_sweeps", "points_per_interface", "quiet", "window", "max_time", "shape")
+                    "en", "et", "dt", "tol", "max_sweeps", "warm_start", "sweep_order", "relaxation", "anderson",
+                    "points_per_interface", "quiet", "window", "max_time", "shape")
 #: outputs compared, relative tolerance for reals; integers must match exactly
 COMPARED = ("W_k_plus", "W_f", "W_fracture_stored", "W_friction", "W_collision", "D_w", "eta", "e_k2", "N_failed", "N_f",
             "steps", "sweeps_total", "largest_fragment_fraction", "max_penetration")
@@ -16,7 +17,9 @@ def load_reference(path):
 
 
 def inputs_of(run):
-    return {k: run[k] for k in REFERENCE_INPUTS}
+    """The inputs of a reference run (those it records: older files may lack later knobs, which then
+    take their defaults)."""
+    return {k: run[k] for k in REFERENCE_INPUTS if k in run}
 
 
 def mismatches(reference, result, rtol=1e-6):
