@@ -14,6 +14,7 @@ import os
 import sys
 
 import bcm.checks
+from bcmpost.paths import cannot_write
 from bcm.impact import ImpactSettings, run
 
 D = ImpactSettings()
@@ -48,6 +49,8 @@ add("--window", type=float, help="window of the end criterion [s] (default D/v)"
 add("--max-time", type=float, help="stop at this time after contact at the latest [s] (default 20 D/v)")
 add("--end-time", type=float, help="instead: run exactly this long after contact [s] (to compare runs at one instant)")
 add("--shape", default=D.shape, choices=("icosahedron", "sphere"), help="particle shape (default %(default)s)")
+add("--landing", default=D.landing, choices=("random", "vertex", "edge", "face"),
+    help="orientation: random from the seed (default), or an icosahedron's vertex, edge or face down")
 add("--vtk", metavar="DIR", help="ParaView snapshots every --vtk-every steps into DIR (open DIR/run.pvd)")
 add("--vtk-every", type=int, default=20, help="steps between snapshots (default %(default)s)")
 add("--out", metavar="FILE.json", help="write the JSON here (default: stdout)")
@@ -63,9 +66,9 @@ def fail(message):
 
 def writable(option, path):
     """Checked before the run, so that no run is lost to a bad path."""
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder) or not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
-        fail("%s %s: cannot write there (folder missing or not writable)" % (option, path))
+    reason = cannot_write(path)
+    if reason:
+        fail("%s %s: cannot write there (%s)" % (option, path, reason))
 
 
 for option, path in (("--out", args.out), ("--plot", args.plot)):
@@ -79,7 +82,7 @@ settings = ImpactSettings(
     mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, tol=args.tol, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, sweep_order=args.sweep_order, relaxation=args.relaxation, anderson=args.anderson,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
-    end_time=args.end_time, shape=args.shape)
+    end_time=args.end_time, shape=args.shape, landing=args.landing)
 try:
     settings = settings.checked()
     if args.psi is not None:

@@ -18,6 +18,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 from bcmpost import runner  # noqa: E402
+from bcmpost.paths import cannot_write  # noqa: E402
 
 #: grid axes: (option of this script, option of impact.py, key in the results)
 AXES = (("velocity", "--velocity", "velocity"), ("Gf", "--Gf", "Gfn"), ("Cn", "--Cn", "Cn"), ("psi", "--psi", None),
@@ -95,9 +96,9 @@ def main(argv):
     args.extra = extra
     if args.jobs < 1:
         parser.error("--jobs %d is invalid: must be >= 1" % args.jobs)
-    folder = os.path.dirname(os.path.abspath(args.results))
-    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
-        parser.error("results file %s: folder missing or not writable" % args.results)
+    reason = cannot_write(args.results)
+    if reason:
+        parser.error("results file %s: cannot write there (%s)" % (args.results, reason))
     axes = [(name, getattr(args, name) or [None]) for name, _, _ in AXES]
     grid = [dict(zip([a for a, _ in axes], values)) for values in itertools.product(*[v for _, v in axes])]
     drop_partial_line(args.results)

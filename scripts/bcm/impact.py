@@ -11,9 +11,10 @@ import sys
 import time
 
 from yade import O
+from yade.minieigenHP import Quaternion, Vector3
 from yade.wrapper import BondedCellMat
 
-from . import checks, scene
+from . import checks, scene, shapes
 from .fragments import Fragments
 from .particle import build_particle
 from .vtk import VTKWriter
@@ -40,7 +41,9 @@ class ImpactSettings:
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
-    exactly that long after contact instead (for comparing runs at one instant).
+    exactly that long after contact instead (for comparing runs at one instant). landing: 'random'
+    (uniform orientation from the seed), or 'vertex', 'edge', 'face' (an icosahedron's vertex, edge or
+    face down: the hard cases, reproducible).
     """
     velocity: float = 6.0
     cells: int = 100
@@ -69,6 +72,7 @@ class ImpactSettings:
     max_time: float = None
     end_time: float = None
     shape: str = "icosahedron"
+    landing: str = "random"
 
     def checked(self):
         """A copy with every value validated (ValueError naming the parameter) and defaults resolved."""
@@ -95,6 +99,10 @@ class ImpactSettings:
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
+        if c.landing not in ("random", "vertex", "edge", "face"):
+            raise ValueError("landing = %r is invalid: must be 'random', 'vertex', 'edge' or 'face'" % (c.landing,))
+        if c.landing != "random" and c.shape != "icosahedron":
+            raise ValueError("landing = %r is only defined for shape = 'icosahedron'" % (c.landing,))
         lowest = math.sqrt(4 * GRAVITY * 0.5 * c.diameter)
         if c.velocity < lowest:
             raise ValueError("velocity = %g m/s is invalid: falling from 2R = %g m the particle reaches at least "
@@ -108,6 +116,15 @@ class ImpactSettings:
         if c.max_time < c.window:
             raise ValueError("max_time = %g s is invalid: must be at least the window (%g s)" % (c.max_time, c.window))
         return c
+
+
+def landing_orientation(s):
+    """The particle's orientation: uniformly random from the seed, or with the chosen feature down."""
+    if s.landing == "random":
+        return "random"
+    q = Quaternion()
+    q.setFromTwoVectors(Vector3(*shapes.landing_direction(shapes.icosahedron(s.diameter), s.landing)), Vector3(0, 0, -1))
+    return q
 
 
 def _exchanged():
@@ -140,7 +157,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     O.reset()
     material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et)
     particle = build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=s.seed, material=material,
-                              orientation="random")
+                              orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
     O.engines = scene.engines(gravity=(0, 0, -GRAVITY), tolerance=s.tol, max_sweeps=s.max_sweeps,
@@ -248,7 +265,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     })
     if history_every:
         out["history"] = history
-    say("done: %s after %d steps, D_w = %.4f, N_f = %d, e_k2 = %.4f, %.1f s" % (end, steps, out["D_w"], out["N_f"], out["e_k2"], wall), force=True)
+    say("done: %s after %d steps, D_w = %s, N_f = %d, e_k2 = %.4f, %.1f s"
+        % (end, steps, "-" if out["D_w"] is None else "%.4f" % out["D_w"], out["N_f"], out["e_k2"], wall), force=True)
     return out
 
 

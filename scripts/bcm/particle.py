@@ -190,7 +190,7 @@ def _rigid_map(center, orientation):
 
 
 def build_particle(n_cells=100, diameter=1e-3, shape="icosahedron", seed=0, material=None, center=(0, 0, 0),
-                   orientation=None, tiny_face_tolerance=1e-9):
+                   orientation=None, tiny_face_tolerance=1e-9, seed_points=None):
     """Cut a convex particle into `n_cells` random Voronoi cells and add them to the current scene.
 
     shape: "icosahedron" (regular, circumscribed diameter `diameter`), "sphere" (642-vertex convex
@@ -198,7 +198,9 @@ def build_particle(n_cells=100, diameter=1e-3, shape="icosahedron", seed=0, mate
     particle (scaled to `diameter` unless diameter is None). Seeds are uniform in the particle, drawn
     from `seed`; orientation None, "random" (uniform, from `seed`) or a Quaternion. Cells are Polyhedra
     bodies with `material` (a BondedCellMat; default BondedCellMat()); face-sharing cells are joined by
-    BondedInterfaceGeom/BondedInterfacePhys interactions. Returns a Particle.
+    BondedInterfaceGeom/BondedInterfacePhys interactions. seed_points: the Voronoi seeds themselves
+    (in the particle's frame, strictly inside it; n_cells is then their number), e.g. clustered seeds
+    that give slivers. Returns a Particle.
     """
     n_cells = checks.integer("n_cells", n_cells, 1, 10**6)
     seed = checks.integer("seed", seed, 0)
@@ -211,7 +213,10 @@ def build_particle(n_cells=100, diameter=1e-3, shape="icosahedron", seed=0, mate
     tiny_face_tolerance = checks.real("tiny_face_tolerance", tiny_face_tolerance, 0, 1, hi_open=True)
     orientation = _check_orientation(orientation, seed)
     hull = shapes.hull_points(shape, diameter)
-    seeds = uniform_seeds(n_cells, hull, np.random.default_rng([seed, 0]))
+    if seed_points is None:
+        seeds = uniform_seeds(n_cells, hull, np.random.default_rng([seed, 0]))
+    else:
+        seeds = np.array(checks.points("seed_points", seed_points))
     tess = native.tessellate(seeds.tolist(), hull_points=hull.tolist(), tiny_face_tolerance=tiny_face_tolerance)
     ids, interfaces, stats = _populate_scene(tess, _rigid_map(center, orientation), material)
     stats["hull_volume"] = tess["hull_volume"]

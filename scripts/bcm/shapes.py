@@ -84,3 +84,28 @@ def hull_points(shape, diameter):
             raise ValueError("shape: all points coincide")
         pts *= diameter / size
     return pts
+
+
+def landing_direction(points, feature):
+    """Unit vector from the centre of the convex hull of `points` towards one of its vertices
+    ('vertex'), edge midpoints ('edge') or face centroids ('face'): turning it to -z makes the particle
+    land on that feature. The first such feature in a fixed order, so the result is reproducible."""
+    p = np.asarray(points, dtype=float)
+    c = p.mean(axis=0)
+    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+    edge = d[d > 0].min()
+    adj = np.abs(d - edge) < 1e-6 * edge
+    n = len(p)
+    if feature == "vertex":
+        target = p[0]
+    elif feature == "edge":
+        j = next(j for j in range(1, n) if adj[0, j])
+        target = (p[0] + p[j]) / 2
+    elif feature == "face":
+        j = next(j for j in range(1, n) if adj[0, j])
+        k = next(k for k in range(j + 1, n) if adj[0, k] and adj[j, k])
+        target = (p[0] + p[j] + p[k]) / 3
+    else:
+        raise ValueError("feature = %r is invalid: must be 'vertex', 'edge' or 'face'" % (feature,))
+    v = target - c
+    return v / np.linalg.norm(v)

@@ -1,5 +1,5 @@
 # Runs every tests/yade/test_*.py inside YADE (they need the live `O` and the plug-in's classes).
-# Usage: scripts/yade-bcm -n -x tests/yade/run_all.py [SUMMARY_FILE] [-k PATTERN]
+# Usage: scripts/yade-bcm -n -x tests/yade/run_all.py [SUMMARY_FILE] [--dir FOLDER] [-k PATTERN]
 # Writes "passed failed errors skipped" to SUMMARY_FILE when given; exit code 1 on any failure.
 import os
 import sys
@@ -13,13 +13,19 @@ if "-k" in args:
     i = args.index("-k")
     pattern = args[i + 1]
     del args[i:i + 2]
+folder = here
+if "--dir" in args:
+    i = args.index("--dir")
+    folder = os.path.abspath(args[i + 1])
+    del args[i:i + 2]
 summary_file = args[0] if args else None
 
 sys.path.insert(0, here)
+sys.path.insert(0, folder)
 loader = unittest.TestLoader()
 if pattern:
     loader.testNamePatterns = ["*%s*" % pattern]
-suite = loader.discover(here, pattern="test_*.py", top_level_dir=here)
+suite = loader.discover(folder, pattern="test_*.py", top_level_dir=folder)
 result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
 
 n_fail = len(result.failures) + len(result.unexpectedSuccesses)
