@@ -159,17 +159,17 @@ def report(runs, out):
             ax.set_ylabel("error on %s" % q + (" (count)" if q == "N_f" else " (relative)"))
             ax.grid(alpha=0.3)
             for r in front:
-                pareto_rows.append(dict(quantity=q, **{k: r[k] for k in ("case", "knob", "value", "wall_s", "err_" + q)}))
+                pareto_rows.append({"case": r["case"], "quantity": q, "knob": r["knob"], "value": r["value"],
+                                    "wall_s": r["wall_s"], "error": r["err_" + q]})
         axes.flat[0].legend(fontsize=7)
         fig.suptitle("Work-precision, %s impact (star: current defaults; line: Pareto front)" % case)
         fig.tight_layout()
         fig.savefig(os.path.join(out, "work_precision_%s.png" % case), dpi=110)
         plt.close(fig)
-    write_csv(os.path.join(out, "pareto.csv"), [{k: (v if k != "err" else v) for k, v in r.items()} for r in pareto_rows])
+    write_csv(os.path.join(out, "pareto.csv"), pareto_rows)
     lines += ["| case | quantity | knob | value | wall [s] | error |", "|---|---|---|---|---:|---:|"]
     for r in pareto_rows:
-        q = r["quantity"]
-        lines.append("| %s | %s | %s | %s | %.1f | %.2g |" % (r["case"], q, r["knob"], r["value"], r["wall_s"], r["err_" + q]))
+        lines.append("| %s | %s | %s | %s | %.1f | %.2g |" % (r["case"], r["quantity"], r["knob"], r["value"], r["wall_s"], r["error"]))
     with open(os.path.join(out, "pareto.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     recommend([r for r in rows if r["knob"] != "window"], out)
@@ -188,20 +188,31 @@ def window_report(rows, out):
 
 
 def recommend(rows, out):
-    """Cheapest setting of each case within 1 % on D_w and η, closure <= 1e-9."""
+    """The cheapest setting within 1 % on D_w and η in every case (mean error over seeds), closure <= 1e-9."""
     lines = ["# Recommended numerical settings", "",
-             "Cheapest measured setting whose mean error against the reference is <= 1 % on D_w and on eta and",
-             "whose energy closure stays <= 1e-9 (knobs varied one at a time from the defaults).", ""]
-    for case in sorted({r["case"] for r in rows}):
-        ok = [r for r in rows if r["case"] == case and r["err_D_w"] <= 0.01 and r["err_eta"] <= 0.01 and r["closure"] <= 1e-9]
-        best = min(ok, key=lambda r: r["wall_s"]) if ok else None
-        default = next((r for r in rows if r["case"] == case and r["knob"] == "default"), None)
-        if best:
-            lines.append("- %s impact: %s = %s, %.1f s per impact (defaults: %.1f s, D_w error %.2g %%, eta error %.2g %%)"
-                         % (case, best["knob"], best["value"], best["wall_s"], default["wall_s"] if default else float("nan"),
-                            100 * default["err_D_w"] if default else float("nan"), 100 * default["err_eta"] if default else float("nan")))
-        else:
-            lines.append("- %s impact: no measured setting is within 1 %% on both D_w and eta" % case)
+             "Cheapest measured setting (knobs varied one at a time from the defaults) whose mean error over seeds",
+             "against the reference is <= 1 % on D_w and on eta in every case, with energy closure <= 1e-9;",
+             "total wall time over the cases. Errors on e_k2 and N_f are shown for information.", "",
+             "| knob | value | wall [s] (all cases) | worst D_w error | worst eta error | worst e_k2 error | worst N_f error | ok |",
+             "|---|---|---:|---:|---:|---:|---:|---|"]
+    cases = sorted({r["case"] for r in rows})
+    settings = collections.OrderedDict()
+    for r in rows:
+        settings.setdefault((r["knob"], r["value"]), {})[r["case"]] = r
+    table = []
+    for (knob, value), by_case in settings.items():
+        if len(by_case) < len(cases):
+            continue
+        worst = {q: max(by_case[c]["err_" + q] for c in cases) for q in QUANTITIES}
+        ok = worst["D_w"] <= 0.01 and worst["eta"] <= 0.01 and max(by_case[c]["closure"] for c in cases) <= 1e-9
+        table.append((sum(by_case[c]["wall_s"] for c in cases), knob, value, worst, ok))
+    table.sort(key=lambda t: t[0])
+    for wall, knob, value, worst, ok in table:
+        lines.append("| %s | %s | %.1f | %.2g | %.2g | %.2g | %.2g | %s |"
+                     % (knob, value, wall, worst["D_w"], worst["eta"], worst["e_k2"], worst["N_f"], "yes" if ok else ""))
+    best = next((t for t in table if t[4]), None)
+    lines += ["", "Recommended: %s" % ("%s = %s (%.1f s for all cases)" % (best[1], best[2], best[0]) if best
+                                        else "none of the measured settings is within 1 % in every case")]
     with open(os.path.join(out, "recommendation.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -61,7 +61,7 @@ class ImpactSettings:
     et: float = 0.0
     dt: float = None
     tol: float = 1e-4
-    max_sweeps: int = 1000
+    max_sweeps: int = 3000
     warm_start: bool = True
     sweep_order: str = "forward"
     relaxation: float = 1.0
