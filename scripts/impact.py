@@ -9,8 +9,6 @@ Progress goes to stderr; the JSON to --out (or stdout).
 """
 import argparse
 import json
-import math
-import os
 import sys
 
 import bcm.checks
