@@ -23,8 +23,10 @@ class FullImpacts(unittest.TestCase, Sane):
             self.assertEqual(r["end_criterion"], "quiet")
 
     def test_large_steps(self):
+        # 100 steps: at 10x and 100x the default step the fragments resting on the plane keep most steps at
+        # the sweep limit (a rigid-cluster case), so the quiet criterion is slow to fire: stop at a fixed time
         for factor in (10, 100):
-            r = run(ImpactSettings(velocity=6.0, dt=factor * DT), progress=None)
+            r = run(ImpactSettings(velocity=6.0, dt=factor * DT, end_time=100 * factor * DT), progress=None)
             self.assertSane(r, 6.0)
 
     def test_fixed_landings(self):
