@@ -90,7 +90,8 @@ def make_figure(spec, runs, base, out):
         return "skipped %s: fewer than two values of %s at the base point" % (name, x)
     rows = []
     for g in groups:
-        row = {"curve": g[0].get(curve) if curve else "", "x_mean": stats([r[x] for r in g])[0], "x_std": stats([r[x] for r in g])[1]}
+        x_mean, x_std, _ = stats([r[x] for r in g])
+        row = {"curve": g[0].get(curve) if curve else "", "x_mean": x_mean, "x_std": x_std}
         for y in ys:
             row[y + "_mean"], row[y + "_std"], row["n"] = stats([r.get(y) for r in g])
         rows.append(row)

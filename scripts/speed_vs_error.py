@@ -22,8 +22,6 @@ and η, with energy closure ≤ 1e-9).
 import argparse
 import collections
 import csv
-import json
-import math
 import os
 import sys
 import time
@@ -31,7 +29,8 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 import numpy as np  # noqa: E402
 
-from bcmpost import runner  # noqa: E402
+from bcmpost import results, runner  # noqa: E402
+from bcmpost.quantities import collision_duration  # noqa: E402
 from bcmpost.figures import plt  # noqa: E402
 
 END_TIME = 6e-5  # every knob run is compared at this instant after contact (failures end at ~40 µs)
@@ -76,21 +75,8 @@ def plan(args):
             for w in WINDOWS:
                 tasks.append(((case, seed, "window", "%g" % w), common + ["--window", repr(w * 1e-3 / v)]))
             for f in DT_FACTORS:
-                tasks.append(((case, seed, "dt", "%g" % f), fixed + ["--dt", repr(f * 1e-3 * math.sqrt(2500 / 70e9))]))
+                tasks.append(((case, seed, "dt", "%g" % f), fixed + ["--dt", repr(f * collision_duration(1e-3, 2500, 70e9))]))
     return tasks
-
-
-def load(path):
-    runs = {}
-    if os.path.exists(path):
-        with open(path) as f:
-            for line in f:
-                try:
-                    r = json.loads(line)
-                    runs[tuple(r["tag"])] = r
-                except (ValueError, KeyError):
-                    pass
-    return runs
 
 
 def summarise(runs):
@@ -262,10 +248,10 @@ def main(argv):
         parser.error("--jobs and --hard-cells must be >= 1, --hard-velocity > 0")
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, "runs.jsonl")
-    runs = load(path)
+    results.drop_partial_line(path, "speed_vs_error")
+    runs = results.read_runs(path, lambda r: tuple(r["tag"]), "speed_vs_error")
     todo = [(tag, options) for tag, options in plan(args) if tag not in runs]
     if not args.report_only:
-        # the most expensive first, so that the two cores stay busy to the end
         # seed by seed (a partial study is usable), the most expensive runs first (the cores stay busy)
         expensive = {("reference", "-"), ("tol", "1e-5"), ("dt", "0.1"), ("dt", "0.3"), ("window", "1"), ("max_sweeps", "1000")}
         todo.sort(key=lambda t: (t[0][1], (t[0][2], t[0][3]) not in expensive, t[0][0] != "hard"))
@@ -277,8 +263,7 @@ def main(argv):
                 continue
             result.pop("history", None)
             result["tag"] = list(tag)
-            with open(path, "a") as f:
-                f.write(json.dumps(result, allow_nan=False) + "\n")
+            results.append_run(path, result)
             runs[tag] = result
             sys.stderr.write("speed_vs_error: %d/%d %s: %.1f s (D_w %.4f), %.0f s elapsed\n"
                              % (k, len(todo), "/".join(map(str, tag)), result["wall_time_s"], result["D_w"], time.perf_counter() - t0))

@@ -17,7 +17,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-from bcmpost import runner  # noqa: E402
+from bcmpost import results, runner  # noqa: E402
 from bcmpost.paths import cannot_write  # noqa: E402
 
 #: grid axes: (option of this script, option of impact.py, key in the results)
@@ -43,33 +43,6 @@ def seeds_of(text):
 def run_key(point, seed, extra):
     """Identity of a run in the results file."""
     return json.dumps({"grid": point, "seed": seed, "extra": list(extra)}, sort_keys=True)
-
-
-def drop_partial_line(path):
-    """An interruption during a write leaves a last line without its newline: cut it off, so that the
-    next run starts on a line of its own."""
-    if not os.path.exists(path):
-        return
-    with open(path, "rb+") as f:
-        data = f.read()
-        if data and not data.endswith(b"\n"):
-            keep = data.rfind(b"\n") + 1
-            f.truncate(keep)
-            sys.stderr.write("sweep: dropped an incomplete last line of %s (%d bytes)\n" % (path, len(data) - keep))
-
-
-def finished_keys(path):
-    """Keys of the runs already in the results file (lines that are not complete runs are ignored)."""
-    keys = set()
-    if not os.path.exists(path):
-        return keys
-    with open(path) as f:
-        for n, line in enumerate(f, 1):
-            try:
-                keys.add(json.loads(line)["run_key"])
-            except (ValueError, KeyError):
-                sys.stderr.write("sweep: ignoring line %d of %s (incomplete or not a run)\n" % (n, path))
-    return keys
 
 
 def options_of(point, seed, extra):
@@ -101,8 +74,8 @@ def main(argv):
         parser.error("results file %s: cannot write there (%s)" % (args.results, reason))
     axes = [(name, getattr(args, name) or [None]) for name, _, _ in AXES]
     grid = [dict(zip([a for a, _ in axes], values)) for values in itertools.product(*[v for _, v in axes])]
-    drop_partial_line(args.results)
-    done = finished_keys(args.results)
+    results.drop_partial_line(args.results, "sweep")
+    done = set(results.read_runs(args.results, lambda r: r["run_key"], "sweep"))
     todo = [(p, s) for p in grid for s in args.seeds if run_key(p, s, args.extra) not in done]
     total = len(grid) * len(args.seeds)
     sys.stderr.write("sweep: %d runs in the grid, %d already in %s, %d to do on %d cores\n"
@@ -122,10 +95,7 @@ def main(argv):
                 continue
             result["run_key"] = run_key(p, s, args.extra)
             result["grid"] = p
-            with open(args.results, "a") as f:  # the only writer: this thread
-                f.write(json.dumps(result, allow_nan=False) + "\n")
-                f.flush()
-                os.fsync(f.fileno())
+            results.append_run(args.results, result)  # the only writer: this thread
             elapsed = time.perf_counter() - t0
             sys.stderr.write("sweep: %d/%d done (%s, seed %d: D_w = %.3f, N_f = %d, %.0f s), %.0f s elapsed, ~%.0f s left\n"
                              % (k, len(todo), {a: v for a, v in p.items() if v is not None}, s, result["D_w"], result["N_f"],

@@ -18,15 +18,9 @@ from . import checks, scene, shapes
 from .fragments import Fragments
 from .particle import build_particle
 from .vtk import VTKWriter
-from bcmpost.quantities import impact_quantities, normalised_stress
+from bcmpost.quantities import collision_duration, impact_quantities, normalised_stress
 
 GRAVITY = 9.81
-
-
-def collision_duration(diameter, density, young):
-    """The time an elastic wave needs to cross the particle, D sqrt(ρ/E) [s]: how long a real collision
-    takes to load the whole particle, used as the default time step (MODEL.md §3)."""
-    return diameter * math.sqrt(density / young)
 
 
 @dataclasses.dataclass

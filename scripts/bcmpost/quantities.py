@@ -2,6 +2,13 @@
 
 All energies in J, areas in m². Ratios whose denominator vanishes are None (JSON null), not inf/NaN.
 """
+import math
+
+
+def collision_duration(diameter, density, young):
+    """The time an elastic wave needs to cross the particle, D sqrt(ρ/E) [s]: how long a real collision
+    takes to load the whole particle, used as the default time step (MODEL.md §3)."""
+    return diameter * math.sqrt(density / young)
 
 
 def _ratio(a, b):

@@ -9,6 +9,7 @@ import unittest
 
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
 from bcmpost.regression import inputs_of, load_reference, mismatches
+from test_bad_input import impact as impact_script
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
 REPO = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -63,14 +64,10 @@ class Outputs(unittest.TestCase):
 
 
 class Script(unittest.TestCase):
-    def yade(self, *args):
-        return subprocess.run([os.path.join(SCRIPTS, "yade-bcm"), "-n", "-x", os.path.join(SCRIPTS, "impact.py")] + list(args),
-                              capture_output=True, text=True)
-
     def test_command_line_writes_the_json_and_the_plot(self):
         with tempfile.TemporaryDirectory() as d:
             out, png = os.path.join(d, "r.json"), os.path.join(d, "r.png")
-            p = self.yade("--cells", "8", "--velocity", "5", "--window", "1e-5", "--out", out, "--plot", png)
+            p = impact_script("--cells", "8", "--velocity", "5", "--window", "1e-5", "--out", out, "--plot", png)
             self.assertEqual(p.returncode, 0, p.stderr[-1500:])
             with open(out) as f:
                 r = json.load(f)
@@ -79,10 +76,10 @@ class Script(unittest.TestCase):
             self.assertGreater(os.path.getsize(png), 10000)
 
     def test_bad_options_are_reported_before_the_run(self):
-        p = self.yade("--max-sweeps", "0")
+        p = impact_script("--max-sweeps", "0")
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("--max-sweeps", p.stderr)
-        p = self.yade("--out", "/nonexistent/folder/r.json")
+        p = impact_script("--out", "/nonexistent/folder/r.json")
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("cannot write", p.stderr)
 
