@@ -84,6 +84,8 @@ def stats(values):
 
 
 def make_figure(spec, runs, base, out):
+    """One figure of FIGURES (PNG per quantity, and its CSV) into `out`: {"name", "rows" (the CSV's),
+    "fitted" (ω* fits), "pngs"}, or the reason it was skipped (a string)."""
     name, x, ys, curve, varies, logx = spec
     groups = conditions(runs, varies, base)
     if len({json.dumps(round(stats([r[x] for r in g])[0], 12)) for g in groups}) < 2:
@@ -100,7 +102,7 @@ def make_figure(spec, runs, base, out):
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
-    fitted = []
+    fitted, pngs = [], []
     for y in ys:
         series = []
         for c in sorted({str(r["curve"]) for r in rows}):
@@ -116,9 +118,33 @@ def make_figure(spec, runs, base, out):
                 grid = np.geomspace(min(r["omega"] for r in members) / 2, max(r["omega"] for r in members) * 2, 200)
                 fits.append(("fit: ω* = %.3g ± %.2g" % (w, err), grid, form(grid, w)))
                 fitted.append({"figure": name, "quantity": y, "omega_star": w, "standard_error": err, "runs": len(members)})
-        figures.errorbar_figure(os.path.join(out, "%s_%s.png" % (name, y) if len(ys) > 1 else name + ".png"), series,
-                                LABELS.get(x, x), LABELS.get(y, y), title=name.replace("_", " "), logx=logx, fits=fits)
-    return fitted
+        png = "%s_%s.png" % (name, y) if len(ys) > 1 else name + ".png"
+        figures.errorbar_figure(os.path.join(out, png), series, LABELS.get(x, x), LABELS.get(y, y),
+                                title=name.replace("_", " "), logx=logx, fits=fits)
+        pngs.append(png)
+    return {"name": name, "rows": rows, "fitted": fitted, "pngs": pngs}
+
+
+def make_figures(runs, out, say=lambda text: None):
+    """Every figure of FIGURES from `runs` into `out`, and fits.csv: {figure name: make_figure's dict or
+    the reason it was skipped}. `say` gets one line per figure and fit."""
+    base = base_values(runs)
+    made, fitted = {}, []
+    for spec in FIGURES:
+        made[spec[0]] = r = make_figure(spec, runs, base, out)
+        if isinstance(r, str):
+            say("plot: " + r)
+        else:
+            fitted += r["fitted"]
+            say("plot: %s (%s)" % (spec[0], out))
+    if fitted:
+        with open(os.path.join(out, "fits.csv"), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(fitted[0].keys()))
+            w.writeheader()
+            w.writerows(fitted)
+        for fit in fitted:
+            say("plot: %s(ω) fit: ω* = %.4g ± %.2g (%d runs)" % (fit["quantity"], fit["omega_star"], fit["standard_error"], fit["runs"]))
+    return made
 
 
 def main(argv):
@@ -135,22 +161,7 @@ def main(argv):
     runs = load(args.results)
     if not runs:
         parser.error("no runs in %s" % ", ".join(args.results))
-    base = base_values(runs)
-    fitted = []
-    for spec in FIGURES:
-        r = make_figure(spec, runs, base, out)
-        if isinstance(r, str):
-            print("plot: " + r)
-        else:
-            fitted += r
-            print("plot: %s (%s)" % (spec[0], out))
-    if fitted:
-        with open(os.path.join(out, "fits.csv"), "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(fitted[0].keys()))
-            w.writeheader()
-            w.writerows(fitted)
-        for fit in fitted:
-            print("plot: %s(ω) fit: ω* = %.4g ± %.2g (%d runs)" % (fit["quantity"], fit["omega_star"], fit["standard_error"], fit["runs"]))
+    make_figures(runs, out, say=print)
     budget_run = load([args.budget])[0] if args.budget else next((r for r in runs if r.get("history")), None)
     if budget_run:
         numbers = figures.energy_budget_plot(budget_run, os.path.join(out, "energy_budget.png"))

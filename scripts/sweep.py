@@ -2,22 +2,22 @@
 """Parameter sweep of impacts: a grid of runs of scripts/impact.py in parallel, one JSON line per run.
 
     scripts/sweep.py RESULTS.jsonl [--velocity V ...] [--Gf G ...] [--Cn C ...] [--psi P ...] [--mu M ...]
-                     [--cells N ...] [--seeds 0-9] [--jobs 2] [-- more impact.py options]
+                     [--cells N ...] [--seeds 0-9] [--jobs 2 | --scheduler ADDRESS] [-- more impact.py options]
 
 Each finished run is appended to RESULTS.jsonl at once (one line, flushed and synced), by this process
-only, so an interrupted sweep loses at most the runs in progress. Run again with the same arguments to
+only, so an interrupted sweep loses at most the runs in progress; a failed run is retried once. Run again with the same arguments to
 resume: runs already in the file (same grid point, seed and extra options) are skipped. Needs no YADE
-itself: each run is a separate `scripts/yade-bcm -n -x scripts/impact.py` process (one per core).
+itself: each run is a separate `scripts/yade-bcm -n -x scripts/impact.py` process (one per core, or on the
+workers of a Dask cluster with --scheduler, as scripts/campaign.py, which runs named grids from data files).
 """
 import argparse
 import itertools
 import json
 import os
 import sys
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-from bcmpost import results, runner  # noqa: E402
+from bcmpost import campaigns, results, runner  # noqa: E402
 from bcmpost.paths import cannot_write  # noqa: E402
 
 #: grid axes: (option of this script, option of impact.py, key in the results)
@@ -27,17 +27,10 @@ AXES = (("velocity", "--velocity", "velocity"), ("Gf", "--Gf", "Gfn"), ("Cn", "-
 
 def seeds_of(text):
     """'0-9' or '0,3,5' or '4' -> list of seeds."""
-    out = []
-    for part in text.split(","):
-        a, _, b = part.partition("-")
-        try:
-            lo, hi = int(a), int(b or a)
-        except ValueError:
-            raise argparse.ArgumentTypeError("--seeds %r: expected e.g. 0-9 or 0,3,5" % text)
-        if lo < 0 or hi < lo:
-            raise argparse.ArgumentTypeError("--seeds %r: seeds are integers >= 0, ranges lo-hi with lo <= hi" % text)
-        out.extend(range(lo, hi + 1))
-    return sorted(set(out))
+    try:
+        return campaigns.seeds_of(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError("--" + str(e))
 
 
 def run_key(point, seed, extra):
@@ -61,7 +54,10 @@ def main(argv):
         kind = int if name == "cells" else float
         parser.add_argument("--" + name, type=kind, nargs="+", help="values of impact.py %s (default: its default)" % option)
     parser.add_argument("--seeds", type=seeds_of, default=[0], help="seeds, e.g. 0-9 (default 0)")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: the number of cores)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel local runs (default: the number of cores)")
+    where.add_argument("--scheduler", help="run on Dask instead: tcp://HOST:PORT of a scheduler, or local:N (see docs/campaigns.md)")
+    parser.add_argument("--task-timeout", type=float, help="seconds after which a run is killed and counted failed (default: none)")
     parser.add_argument("--dry-run", action="store_true", help="list the runs still to do and stop")
     # options after "--" go to every impact.py run (split here: argparse mixes them with the positionals)
     extra = argv[argv.index("--") + 1:] if "--" in argv else []
@@ -69,6 +65,8 @@ def main(argv):
     args.extra = extra
     if args.jobs < 1:
         parser.error("--jobs %d is invalid: must be >= 1" % args.jobs)
+    if args.task_timeout is not None and not args.task_timeout > 0:
+        parser.error("--task-timeout %g is invalid: must be > 0 seconds" % args.task_timeout)
     reason = cannot_write(args.results)
     if reason:
         parser.error("results file %s: cannot write there (%s)" % (args.results, reason))
@@ -78,31 +76,35 @@ def main(argv):
     done = set(results.read_runs(args.results, lambda r: r["run_key"], "sweep"))
     todo = [(p, s) for p in grid for s in args.seeds if run_key(p, s, args.extra) not in done]
     total = len(grid) * len(args.seeds)
-    sys.stderr.write("sweep: %d runs in the grid, %d already in %s, %d to do on %d cores\n"
-                     % (total, total - len(todo), args.results, len(todo), args.jobs))
+    sys.stderr.write("sweep: %d runs in the grid, %d already in %s, %d to do\n" % (total, total - len(todo), args.results, len(todo)))
     if args.dry_run:
         for p, s in todo:
             print(json.dumps({"grid": p, "seed": s}))
         return 0
+    backend = runner.backend_for(args.scheduler, args.jobs)
+    progress = runner.Progress("sweep", total, done=total - len(todo), every=1)
     failures = 0
-    t0 = time.perf_counter()
     try:
         tasks = [((p, s), options_of(p, s, args.extra)) for p, s in todo]
-        for k, ((p, s), result) in enumerate(runner.parallel(tasks, args.jobs), 1):
-            if isinstance(result, RuntimeError):
-                failures += 1
-                sys.stderr.write("sweep: %s\n" % result)
-                continue
-            result["run_key"] = run_key(p, s, args.extra)
-            result["grid"] = p
-            results.append_run(args.results, result)  # the only writer: this thread
-            elapsed = time.perf_counter() - t0
-            sys.stderr.write("sweep: %d/%d done (%s, seed %d: D_w = %.3f, N_f = %d, %.0f s), %.0f s elapsed, ~%.0f s left\n"
-                             % (k, len(todo), {a: v for a, v in p.items() if v is not None}, s, result["D_w"], result["N_f"],
-                                result["wall_time_s"], elapsed, elapsed / k * (len(todo) - k)))
+        for (p, s), outcome, attempt, final in runner.run_tasks(tasks, backend, args.task_timeout):
+            if not outcome["ok"]:
+                failures += final
+                point = {a: v for a, v in p.items() if v is not None}
+                progress.note("sweep: %s, seed %d failed (attempt %d%s): %s%s" % (point, s, attempt, "" if final else ", will retry",
+                                                                               outcome["error"], "\n" + outcome["stderr_tail"] if final else ""))
+            else:
+                result = outcome["result"]
+                result["run_key"] = run_key(p, s, args.extra)
+                result["grid"] = p
+                results.append_run(args.results, result)  # the only writer: this thread
+            if final:
+                progress.update(outcome["ok"])
     except KeyboardInterrupt:
         sys.stderr.write("sweep: interrupted; finished runs are in %s, run the same command to resume\n" % args.results)
         raise
+    finally:
+        backend.close()
+        progress.finish()
     return 1 if failures else 0
 
 
