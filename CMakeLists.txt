@@ -144,6 +144,31 @@ install(TARGETS bcm_native LIBRARY DESTINATION "${YADE_LIB_DIR}/bcm")
 file(WRITE "${PROJECT_BINARY_DIR}/bcm-paths.sh"
   "YADE_EXECUTABLE='${YADE_EXECUTABLE}'\nBCM_PLUGIN='${YADE_LIB_DIR}/bcm/libyade_bcm.so'\n")
 
+# ---------------------------------------------------------------- the Python packages, for plain YADE
+# bcm and bcmpost are copied into YADE's library folder (py-bcm/, not YADE's own py/, which YADE puts in
+# front of PYTHONPATH: the launcher's checkout must stay first), and a .pth file in the site-packages of
+# YADE's Python appends that folder to sys.path, so that a bare `yade-2025.2.0 script.py` can `import bcm`.
+set(BCM_PYTHON_DIR "${YADE_LIB_DIR}/py-bcm")
+file(STRINGS "${YADE_BUILD_DIR}/CMakeCache.txt" _yade_python REGEX "^PYTHON_EXECUTABLE:")
+string(REGEX REPLACE "^[^=]*=" "" _yade_python "${_yade_python}")
+if(NOT _yade_python)
+  set(_yade_python /usr/bin/python3)
+endif()
+execute_process(COMMAND "${_yade_python}" -c "import site; print(site.getsitepackages()[0])"
+                OUTPUT_VARIABLE _site_packages OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _site_result)
+if(NOT _site_result EQUAL 0 OR NOT _site_packages)
+  message(FATAL_ERROR "yade-bcm: cannot ask ${_yade_python} (YADE's Python) for its site-packages folder; "
+                      "set -DBCM_PTH_DIR=<a folder Python reads .pth files from>")
+endif()
+set(BCM_PTH_DIR "${_site_packages}" CACHE PATH "where the .pth file that puts bcm and bcmpost on YADE's sys.path goes")
+file(WRITE "${PROJECT_BINARY_DIR}/yade-bcm${YADE_SUFFIX}.pth" "${BCM_PYTHON_DIR}\n")
+# a file deleted from the checkout must not survive in the installed copy
+install(CODE "file(REMOVE_RECURSE \"\$ENV{DESTDIR}${BCM_PYTHON_DIR}\")")
+install(DIRECTORY scripts/bcm scripts/bcmpost DESTINATION "${BCM_PYTHON_DIR}"
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(FILES "${PROJECT_BINARY_DIR}/yade-bcm${YADE_SUFFIX}.pth" DESTINATION "${BCM_PTH_DIR}")
+message(STATUS "yade-bcm: Python packages into ${BCM_PYTHON_DIR}, found by YADE through ${BCM_PTH_DIR}/yade-bcm${YADE_SUFFIX}.pth")
+
 # ---------------------------------------------------------------- C++ unit tests
 if(BCM_BUILD_TESTS)
   find_package(GTest REQUIRED)
