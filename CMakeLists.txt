@@ -105,7 +105,9 @@ add_library(bcm_core STATIC
   pkg/geometry/ContactPoints.cpp
   pkg/geometry/MassProperties.cpp
   pkg/geometry/CellPairContact.cpp
+  pkg/solver/ContactProblem.cpp
   pkg/solver/Nlgs.cpp
+  pkg/solver/ProximalNewton.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
@@ -178,6 +180,7 @@ if(BCM_BUILD_TESTS)
     tests/unit/test_tessellation.cpp
     tests/unit/test_law.cpp
     tests/unit/test_contact_points.cpp
+    tests/unit/test_solvers.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)

@@ -1,10 +1,14 @@
-"""Benchmark of the main job: the default impact, repeated; median wall time and where it goes.
+"""Benchmark of the main job: the default impact with each step solver, in the same run; where the time goes.
 
-    scripts/yade-bcm -n -x scripts/bench_impact.py [--repeats 5] [impact options as key=value, e.g. cells=200]
+    scripts/yade-bcm -n -x scripts/bench_impact.py [--solvers newton nlgs] [--repeats 3] [--range]
+                                                   [impact settings as key=value, e.g. cells=200]
 
-Reports the median wall time, steps and sweeps, the split between particle building, detection
-(collider + InteractionLoop), the solver engine (NLGS and its set-up) and Python (the driver's loop),
-and the cost of the paper's figure campaign estimated from it.
+For each solver: the median wall time over the repeats, steps, iterations (Newton) or sweeps (NLGS) per
+step, unconverged steps, the cost per point evaluation, the split between particle building, detection
+(collider + InteractionLoop), the solver engine and Python; then the ratio of wall times and the
+results side by side.  --range adds the slow end of the paper's range with the first solver: 100 cells at
+1, 2 and 4 m/s, seeds 0-2 (one run each), with wall times and unconverged steps.  Timings are ratios and
+per-point costs on this machine, never pass/fail.
 """
 import argparse
 import statistics
@@ -13,36 +17,73 @@ import sys
 from bcm.impact import ImpactSettings, run
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-parser.add_argument("--repeats", type=int, default=5, help="runs of the same impact (default 5)")
+parser.add_argument("--solvers", nargs="+", default=["newton", "nlgs"], choices=["newton", "nlgs"], help="solvers to compare (default: both)")
+parser.add_argument("--repeats", type=int, default=3, help="runs of the same impact per solver (default 3)")
+parser.add_argument("--nlgs-repeats", type=int, default=1, help="runs with NLGS, which is slow (default 1)")
+parser.add_argument("--range", action="store_true", help="also 1, 2, 4 m/s x seeds 0-2 with the first solver")
 parser.add_argument("settings", nargs="*", help="ImpactSettings overrides, key=value")
 args = parser.parse_args(sys.argv[1:])
-if args.repeats < 1:
-    parser.error("--repeats %d is invalid: must be >= 1" % args.repeats)
+for name in ("repeats", "nlgs_repeats"):
+    if getattr(args, name) < 1:
+        parser.error("--%s %d is invalid: must be >= 1" % (name.replace("_", "-"), getattr(args, name)))
 overrides = {}
 for item in args.settings:
     key, _, value = item.partition("=")
-    if key not in ImpactSettings.__dataclass_fields__:
-        parser.error("%s: unknown setting (valid: %s)" % (key, ", ".join(ImpactSettings.__dataclass_fields__)))
-    overrides[key] = type(getattr(ImpactSettings(), key) or 0.0)(value) if key != "shape" else value
-settings = ImpactSettings(**overrides)
+    if key not in ImpactSettings.__dataclass_fields__ or key == "solver":
+        parser.error("%s: unknown setting (valid: %s; the solver is chosen by --solvers)"
+                     % (key, ", ".join(k for k in ImpactSettings.__dataclass_fields__ if k != "solver")))
+    default = getattr(ImpactSettings(), key)
+    overrides[key] = value if isinstance(default, str) else type(default or 0.0)(value)
 
-runs = []
-for k in range(args.repeats):
-    r = run(settings, progress=None)
-    runs.append(r)
-    sys.stderr.write("run %d/%d: %.1f s, %d steps\n" % (k + 1, args.repeats, r["wall_time_s"], r["steps"]))
-r = sorted(runs, key=lambda x: x["wall_time_s"])[len(runs) // 2]
-wall = r["wall_time_s"]
-print("impact: v = %g m/s, %d cells, seed %d, dt = %.3g s, tol = %g (%s)" % (r["velocity"], r["N_cells"], r["seed"], r["dt"], r["tol"],
-                                                                          ", ".join("%s=%s" % kv for kv in overrides.items()) or "defaults"))
-print("  wall time            median %.2f s of %d (min %.2f, max %.2f)" % (wall, len(runs), min(x["wall_time_s"] for x in runs),
-                                                                         max(x["wall_time_s"] for x in runs)))
-print("  steps                %d (%.3g s simulated, end: %s), %.1f sweeps/step, %d steps unconverged"
-      % (r["steps"], r["simulated_time"], r["end_criterion"], r["sweeps_total"] / r["steps"], r["unconverged_steps"]))
-for name, key in (("building", "time_build_s"), ("detection", "time_detection_s"), ("solver", "time_solver_s"), ("python", "time_python_s")):
-    print("  %-20s %6.2f s  %5.1f %%   %.3f ms/step" % (name, r[key], 100 * r[key] / wall, 1e3 * r[key] / r["steps"]))
-print("  results              D_w = %.4f, N_f = %d, e_k2 = %.4f, closure %.1e (identical over repeats: %s)"
-      % (r["D_w"], r["N_f"], r["e_k2"], r["energy_closure_error"], len({(x["D_w"], x["W_k_plus"], x["steps"]) for x in runs}) == 1))
+
+def median_run(solver, repeats, **extra):
+    runs = []
+    for k in range(repeats):
+        r = run(ImpactSettings(solver=solver, **dict(overrides, **extra)), progress=None)
+        runs.append(r)
+        sys.stderr.write("%s run %d/%d: %.1f s, %d steps\n" % (solver, k + 1, repeats, r["wall_time_s"], r["steps"]))
+    r = sorted(runs, key=lambda x: x["wall_time_s"])[len(runs) // 2]
+    r["repeat_times"] = [x["wall_time_s"] for x in runs]
+    r["identical"] = len({(x["D_w"], x["W_k_plus"], x["steps"]) for x in runs}) == 1
+    return r
+
+
+results = {s: median_run(s, args.nlgs_repeats if s == "nlgs" else args.repeats) for s in args.solvers}
+first = results[args.solvers[0]]
+print("impact: v = %g m/s, %d cells, seed %d, dt = %.3g s, tol = %g (%s)"
+      % (first["velocity"], first["N_cells"], first["seed"], first["dt"], first["tol"],
+         ", ".join("%s=%s" % kv for kv in overrides.items()) or "defaults"))
+for solver, r in results.items():
+    wall, steps = r["wall_time_s"], r["steps"]
+    per = "Newton iterations" if solver == "newton" else "sweeps"
+    print("%s:" % solver)
+    print("  wall time            median %.2f s of %d (%s)" % (wall, len(r["repeat_times"]), ", ".join("%.2f" % t for t in r["repeat_times"])))
+    print("  steps                %d (%.3g s simulated, end: %s), %.1f %s/step, %d steps unconverged"
+          % (steps, r["simulated_time"], r["end_criterion"], r["sweeps_total"] / steps, per, r["unconverged_steps"]))
+    if solver == "newton":
+        print("  linear algebra       %.2f factorisations/step, %.1f CG iterations/step"
+              % (r["factorizations_total"] / steps, r["cg_iterations_total"] / steps))
+    print("  cost per point       %.0f ns per point %s (solver proper %.2f s)"
+          % (1e9 * r["time_solve_proper_s"] / max(r["point_updates_total"], 1), "evaluation" if solver == "newton" else "update",
+             r["time_solve_proper_s"]))
+    for name, key in (("building", "time_build_s"), ("detection", "time_detection_s"), ("solver", "time_solver_s"), ("python", "time_python_s")):
+        print("  %-20s %6.2f s  %5.1f %%   %.3f ms/step" % (name, r[key], 100 * r[key] / wall, 1e3 * r[key] / steps))
+    print("  results              D_w = %.4f, eta = %.4f, N_f = %d, e_k2 = %.4f, closure %.1e (identical over repeats: %s)"
+          % (r["D_w"], r["eta"], r["N_f"], r["e_k2"], r["energy_closure_error"], r["identical"]))
+if len(results) == 2:
+    a, b = (results[s] for s in args.solvers)
+    print("ratio %s/%s: wall time %.1fx, steps %d vs %d; D_w %+.2f %%, eta %+.2f %%, e_k2 %+.2f %%, N_f %d vs %d"
+          % (args.solvers[1], args.solvers[0], b["wall_time_s"] / a["wall_time_s"], b["steps"], a["steps"],
+             100 * (a["D_w"] / b["D_w"] - 1), 100 * (a["eta"] / b["eta"] - 1), 100 * (a["e_k2"] / b["e_k2"] - 1), a["N_f"], b["N_f"]))
 campaign = 650
-print("  paper campaign       ~%d impacts (10 seeds each: 6 cell counts, 3 G_f x 8 speeds, 6 C_n, 3 psi x 8 speeds, 5 mu)"
-      " ~ %.1f h on 2 cores at this cost per impact" % (campaign, campaign * wall / 2 / 3600))
+print("paper campaign: ~%d impacts ~ %.1f h on 2 cores at the %s cost per impact"
+      % (campaign, campaign * first["wall_time_s"] / 2 / 3600, args.solvers[0]))
+if args.range:
+    print("slow end of the paper's range (%s, one run each):" % args.solvers[0])
+    print("  %6s %5s %8s %7s %10s %8s %8s %6s" % ("v", "seed", "wall s", "steps", "it/step", "unconv", "D_w", "N_f"))
+    for v in (1.0, 2.0, 4.0):
+        for seed in (0, 1, 2):
+            r = run(ImpactSettings(solver=args.solvers[0], **dict(overrides, velocity=v, seed=seed)), progress=None)
+            print("  %6.1f %5d %8.2f %7d %10.1f %8d %8.4f %6d" % (v, seed, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"],
+                                                                   r["unconverged_steps"], r["D_w"], r["N_f"]))
+            sys.stdout.flush()

@@ -35,7 +35,11 @@ add("--mu-plane", type=float, default=D.mu_plane, help="particle-plane friction 
 add("--en", type=float, default=D.en, help="normal restitution of every contact, in [0, 1] (default %(default)s)")
 add("--et", type=float, default=D.et, help="tangential restitution, in [-1, 1] (default %(default)s)")
 add("--dt", type=float, help="time step = collision duration [s] (default: D sqrt(density/young))")
-add("--tol", type=float, default=D.tol, help="NLGS tolerance (default %(default)s)")
+add("--solver", default=D.solver, choices=("newton", "nlgs"),
+    help="step solver: proximal Newton in body velocities, or nonlinear Gauss-Seidel (default %(default)s)")
+add("--tol", type=float, default=D.tol, help="solver tolerance (default %(default)s)")
+add("--max-iterations", type=int, default=D.max_iterations, help="Newton iterations per step before NLGS takes the step over (default %(default)s)")
+add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal step, in units of each point's compliance (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
 add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")
 add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "random"), help="NLGS sweep order (default %(default)s)")
@@ -77,7 +81,8 @@ settings = ImpactSettings(
     velocity=args.velocity, cells=args.cells, seed=args.seed, diameter=args.diameter, density=args.density,
     young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
     Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
-    mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, tol=args.tol, max_sweeps=args.max_sweeps,
+    mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, solver=args.solver, tol=args.tol,
+    max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, sweep_order=args.sweep_order, relaxation=args.relaxation, anderson=args.anderson,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)

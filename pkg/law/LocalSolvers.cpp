@@ -5,16 +5,31 @@
 namespace bcm {
 namespace law {
 
-	Vec2 minimizeInDisk(const Mat2& S, const Vec2& d, double radius)
+	DiskOperator::DiskOperator(const Mat2& A)
+	{
+		inverse = A.inverse();
+		Eigen::SelfAdjointEigenSolver<Mat2> eig;
+		eig.computeDirect(A);
+		values  = eig.eigenvalues();
+		vectors = eig.eigenvectors();
+	}
+
+	CohesiveOperator::CohesiveOperator(const Mat3& W)
+	    : Wnn(W(0, 0))
+	    , Wtn(W.block<2, 1>(1, 0))
+	    , schur(Mat2(W.block<2, 2>(1, 1) - W.block<2, 1>(1, 0) * W.block<1, 2>(0, 1) / W(0, 0)))
+	    , tangential(Mat2(W.block<2, 2>(1, 1)))
+	{
+	}
+
+	Vec2 minimizeInDisk(const DiskOperator& S, const Vec2& d, double radius)
 	{
 		if (!(radius > 0)) return Vec2::Zero();
-		const Vec2 inside = -S.ldlt().solve(d);
+		const Vec2 inside = -(S.inverse * d);
 		if (inside.squaredNorm() <= radius * radius) return inside;
 		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
-		Eigen::SelfAdjointEigenSolver<Mat2> eig;
-		eig.computeDirect(S);
-		const Vec2 s = eig.eigenvalues();
-		const Vec2 e = eig.eigenvectors().transpose() * d;
+		const Vec2& s = S.values;
+		const Vec2  e = S.vectors.transpose() * d;
 		// |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, where φ < 0; from there Newton
 		// on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically
 		double lambda = std::max(0., d.norm() / radius - s.maxCoeff());
@@ -27,23 +42,23 @@ namespace law {
 			lambda -= step;
 			if (std::abs(step) <= 1e-15 * (lambda + s.maxCoeff())) break;
 		}
-		Vec2 x = -eig.eigenvectors() * Vec2(e[0] / (s[0] + lambda), e[1] / (s[1] + lambda));
+		Vec2 x = -S.vectors * Vec2(e[0] / (s[0] + lambda), e[1] / (s[1] + lambda));
 		return x * (radius / x.norm()); // on the circle exactly
 	}
 
-	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap)
+	Vec2 minimizeInDisk(const Mat2& S, const Vec2& d, double radius) { return minimizeInDisk(DiskOperator(S), d, radius); }
+
+	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap) { return solveCohesive(CohesiveOperator(W), c, tensionCap, shearCap); }
+
+	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap)
 	{
-		const double Wnn = W(0, 0);
-		const Vec2   Wtn = W.block<2, 1>(1, 0);
-		const Mat2   Wtt = W.block<2, 2>(1, 1);
 		// normal unconstrained: eliminate r_n through its stationarity condition (Schur complement)
-		const Mat2 S  = Wtt - Wtn * Wtn.transpose() / Wnn;
-		const Vec2 d  = c.tail<2>() - Wtn * (c[0] / Wnn);
-		Vec2       rt = minimizeInDisk(S, d, shearCap);
-		double     rn = -(c[0] + Wtn.dot(rt)) / Wnn;
+		const Vec2 d  = c.tail<2>() - W.Wtn * (c[0] / W.Wnn);
+		Vec2       rt = minimizeInDisk(W.schur, d, shearCap);
+		double     rn = -(c[0] + W.Wtn.dot(rt)) / W.Wnn;
 		if (rn < -tensionCap) { // the tension cap binds (convexity: then it binds at the optimum)
 			rn = -tensionCap;
-			rt = minimizeInDisk(Wtt, c.tail<2>() + Wtn * rn, shearCap);
+			rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap);
 		}
 		return Vec3(rn, rt[0], rt[1]);
 	}

@@ -19,6 +19,27 @@ namespace law {
 	// trust-region step, by Newton on the secular equation 1/|x(λ)| = 1/radius.
 	Vec2 minimizeInDisk(const Mat2& S, const Vec2& d, double radius);
 
+	// The parts of a cohesive point's local problem that depend on W only, factorised once per step and
+	// reused by every sweep: W's normal terms, and the two 2×2 matrices a disk minimisation can need —
+	// the Schur complement S = W_tt - W_tn W_ntᵀ/W_nn (normal free) and W_tt (tension cap binding) —
+	// each with its inverse and eigen-decomposition.
+	struct DiskOperator {
+		Mat2 inverse, vectors;
+		Vec2 values;
+		DiskOperator() = default;
+		explicit DiskOperator(const Mat2& A);
+	};
+	struct CohesiveOperator {
+		double       Wnn = 1;
+		Vec2         Wtn = Vec2::Zero();
+		DiskOperator schur, tangential;
+		CohesiveOperator() = default;
+		explicit CohesiveOperator(const Mat3& W);
+	};
+
+	// minimizeInDisk with the matrix given by its DiskOperator.
+	Vec2 minimizeInDisk(const DiskOperator& S, const Vec2& d, double radius);
+
 	// Intact interface point (rigid-plastic cohesive law, MODEL.md eqs. 6–7):
 	//   u_n >= 0, r_n + tensionCap >= 0, (r_n + tensionCap)·u_n = 0     (shifted Signorini)
 	//   |r_t| <= shearCap;  u_t != 0  =>  r_t = -shearCap·u_t/|u_t|      (Tresca)
@@ -26,6 +47,7 @@ namespace law {
 	// minimisation of ½ rᵀWr + cᵀr over [-tensionCap, ∞) × disk(shearCap), solved exactly, W's
 	// off-diagonal terms included.
 	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap);
+	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap); // the same, factorised
 
 	// Cohesionless point (failed interface, contact, plane): Signorini–Coulomb,
 	//   r_n >= 0, u_n >= 0, r_n·u_n = 0;  |r_t| <= mu·r_n;  u_t != 0  =>  r_t = -mu·r_n·u_t/|u_t|.

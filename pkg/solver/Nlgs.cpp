@@ -8,44 +8,6 @@ namespace bcm {
 namespace solver {
 
 	namespace {
-		Mat3 cross(const Vec3& r)
-		{
-			Mat3 m;
-			m << 0, -r[2], r[1], r[2], 0, -r[0], -r[1], r[0], 0;
-			return m;
-		}
-	}
-
-	Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p)
-	{
-		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
-		const Vec3      rel = (B.v + B.w.cross(p.rb)) - (A.v + A.w.cross(p.ra));
-		return p.frame.transpose() * rel;
-	}
-
-	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p)
-	{
-		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
-		const Mat3      Ra = cross(p.ra), Rb = cross(p.rb);
-		Mat3            world = Mat3::Zero();
-		world.diagonal()      = A.invMass + B.invMass;
-		world -= Ra * A.invInertia * Ra + Rb * B.invInertia * Rb;
-		p.W    = p.frame.transpose() * world * p.frame;
-		p.W    = 0.5 * (p.W + p.W.transpose());
-		p.Winv = p.W.inverse();
-	}
-
-	void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr)
-	{
-		const Vec3 P = p.frame * dr;
-		BodyDofs & A = bodies[p.a], &B = bodies[p.b];
-		A.v -= A.invMass.cwiseProduct(P);
-		A.w -= A.invInertia * p.ra.cross(P);
-		B.v += B.invMass.cwiseProduct(P);
-		B.w += B.invInertia * p.rb.cross(P);
-	}
-
-	namespace {
 		// One Gauss–Seidel sweep; returns the sweep's convergence measure (numerator, denominator).
 		std::pair<double, double> sweepOnce(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, bool backward, const Settings& settings)
 		{
@@ -53,7 +15,7 @@ namespace solver {
 			for (size_t k = 0; k < order.size(); ++k) {
 				Point&     p = points[order[backward ? order.size() - 1 - k : k]];
 				const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
-				const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.W, c, p.tensionCap, p.shearCap)
+				const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap)
 				                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
 				const Vec3 dr = settings.relaxation * (local - p.r);
 				applyImpulse(bodies, p, dr);
@@ -67,54 +29,60 @@ namespace solver {
 		}
 
 		// Anderson acceleration (type II) of the fixed point r = G(r), G one sweep: the next iterate combines
-		// the last `depth` sweep results so as to minimise the combined residual G(r) - r.
+		// the last `depth` sweep results so as to minimise the combined residual G(r) - r.  The least-squares
+		// problem min |f - ΔF γ| is solved through its m×m normal equations, whose Gram matrix is updated
+		// by one column per sweep (m dot products), instead of a QR of the 3N×m matrix every sweep.
 		class Anderson {
 		public:
-			explicit Anderson(size_t depth) : depth(depth) {}
-			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate.
-			Eigen::VectorXd next(const Eigen::VectorXd& x, const Eigen::VectorXd& g)
+			explicit Anderson(size_t depth) : depth(depth), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
+			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate in `out`.
+			void next(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& out)
 			{
-				const Eigen::VectorXd f = g - x;
+				f = g - x;
 				if (hasLast) {
-					dF.push_back(f - lastF);
-					dG.push_back(g - lastG);
-					if (dF.size() > depth) {
-						dF.erase(dF.begin());
-						dG.erase(dG.begin());
+					const size_t slot = count < depth ? count : oldest;
+					if (dF.size() < depth) {
+						dF.emplace_back(f.size());
+						dG.emplace_back(f.size());
 					}
+					dF[slot] = f - lastF;
+					dG[slot] = g - lastG;
+					if (count < depth) ++count;
+					else oldest = (oldest + 1) % depth;
+					for (size_t j = 0; j < count; ++j) gram(slot, j) = gram(j, slot) = dF[slot].dot(dF[j]);
 				}
 				lastF   = f;
 				lastG   = g;
 				hasLast = true;
-				if (dF.empty()) return g;
-				const Eigen::Index m = Eigen::Index(dF.size());
-				Eigen::MatrixXd    A(f.size(), m);
-				for (Eigen::Index j = 0; j < m; ++j) A.col(j) = dF[j];
-				const Eigen::VectorXd gamma = A.colPivHouseholderQr().solve(f);
-				if (!gamma.allFinite()) return g;
-				Eigen::VectorXd out = g;
+				out     = g;
+				if (count == 0) return;
+				const Eigen::Index m = Eigen::Index(count);
+				Eigen::VectorXd    rhs(m);
+				for (Eigen::Index j = 0; j < m; ++j) rhs[j] = dF[j].dot(f);
+				Eigen::MatrixXd G = gram.topLeftCorner(m, m);
+				G.diagonal().array() += 1e-14 * G.diagonal().maxCoeff() + 1e-300; // round-off level: keeps it definite
+				const Eigen::VectorXd gamma = G.ldlt().solve(rhs);
+				if (!gamma.allFinite()) return;
 				for (Eigen::Index j = 0; j < m; ++j) out -= gamma[j] * dG[j];
-				return out;
 			}
 			void restart()
 			{
-				dF.clear();
-				dG.clear();
-				hasLast = false;
+				count = oldest = 0;
+				hasLast        = false;
 			}
 
 		private:
-			size_t                       depth;
+			size_t                       depth, count = 0, oldest = 0;
+			Eigen::MatrixXd              gram;
 			std::vector<Eigen::VectorXd> dF, dG;
-			Eigen::VectorXd              lastF, lastG;
+			Eigen::VectorXd              f, lastF, lastG;
 			bool                         hasLast = false;
 		};
 
-		Eigen::VectorXd gather(const std::vector<Point>& points)
+		void gather(const std::vector<Point>& points, Eigen::VectorXd& x)
 		{
-			Eigen::VectorXd x(3 * points.size());
+			x.resize(3 * points.size());
 			for (size_t k = 0; k < points.size(); ++k) x.segment<3>(3 * k) = points[k].r;
-			return x;
 		}
 	}
 
@@ -122,8 +90,7 @@ namespace solver {
 	{
 		Report rep;
 		const std::vector<BodyDofs> free = bodies; // velocities without impulses, to re-apply accelerated ones
-		for (const Point& p : points)
-			if (p.r.squaredNorm() > 0) applyImpulse(bodies, p, p.r);
+		applyAllImpulses(bodies, free, points);
 		if (points.empty()) return rep;
 		std::vector<size_t> order(points.size());
 		std::iota(order.begin(), order.end(), 0);
@@ -133,12 +100,12 @@ namespace solver {
 		double velocity = 0;
 		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
 		Anderson        anderson(size_t(std::max(0, settings.andersonDepth)));
-		Eigen::VectorXd x;
+		Eigen::VectorXd x, g, nxt;
 		double          lastResidual = 1e300;
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
-			if (settings.andersonDepth > 0) x = gather(points);
+			if (settings.andersonDepth > 0) gather(points, x);
 			auto [change, size] = sweepOnce(bodies, points, order, backward, settings);
 			if (settings.measure == Measure::Velocity) size = velocity;
 			rep.updates += long(points.size());
@@ -152,7 +119,8 @@ namespace solver {
 				// an increasing residual means the combination misleads: start the memory afresh
 				if (rep.residual > lastResidual) anderson.restart();
 				lastResidual              = rep.residual;
-				const Eigen::VectorXd nxt = anderson.next(x, gather(points));
+				gather(points, g);
+				anderson.next(x, g, nxt);
 				bodies                    = free;
 				for (size_t k = 0; k < points.size(); ++k) {
 					points[k].r = nxt.segment<3>(3 * k);

@@ -1,36 +1,11 @@
-// Nonlinear Gauss–Seidel for the contact impulses of one Moreau–Jean step (NSCD.md §4).  Pure C++:
-// bodies are velocity vectors with inverse masses, points carry their frame, Delassus block, law and
-// impulse; the YADE engine (MoreauJeanSolver) fills these and reads the result.
+// Nonlinear Gauss–Seidel for the contact impulses of one Moreau–Jean step (NSCD.md §4): one point at
+// a time, each solved exactly, sweep after sweep.  Pure C++ (see ContactProblem.hpp).
 #pragma once
-#include "law/LocalSolvers.hpp"
+#include "ContactProblem.hpp"
 #include <vector>
 
 namespace bcm {
 namespace solver {
-
-	using law::Mat3;
-	using law::Vec3;
-
-	struct BodyDofs {
-		Vec3 v, w;          // velocity and angular velocity (world), updated by the solve
-		Vec3 invMass;       // per world axis; 0 for a blocked or non-dynamic axis
-		Mat3 invInertia;    // world frame, restricted to the free rotation axes; 0 if non-dynamic
-	};
-
-	enum class Law { Cohesive, SignoriniCoulomb };
-
-	struct Point {
-		int  a, b;          // body indices (into the BodyDofs array); the impulse acts on b, its opposite on a
-		Vec3 ra, rb;        // lever arms: point on a minus a's centre, point on b minus b's centre (world)
-		Mat3 frame;         // columns: normal (from a to b), tangent 1, tangent 2
-		Mat3 W, Winv;       // Delassus block in the local frame and its inverse
-		Vec3 shift;         // law shift added to the local velocity (gap/h, Δ/h, restitution)
-		Vec3 r;             // impulse in the local frame (warm start in, solution out)
-		Vec3 uRef;          // reference velocity of the point for the Velocity measure (its free velocity)
-		Law  law;
-		double mu;          // Coulomb coefficient (SignoriniCoulomb)
-		double tensionCap, shearCap; // C·s·h (Cohesive)
-	};
 
 	enum class SweepOrder { Forward, Alternating, Random };
 
@@ -54,22 +29,6 @@ namespace solver {
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 	};
-
-	struct Report {
-		int    sweeps    = 0;
-		double residual  = 0;
-		bool   converged = true;
-		long   updates   = 0; // local solves performed
-	};
-
-	// Relative velocity of b with respect to a at the point, in the point's frame.
-	Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p);
-
-	// Delassus block W = Rᵀ[Σ M⁻¹ + rotational terms]R for the point (fills W and Winv).
-	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p);
-
-	// Adds the world impulse of local impulse `dr` at point p to the bodies' velocities.
-	void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr);
 
 	// Applies the points' current impulses (warm start) and iterates to convergence.
 	Report solve(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings);

@@ -4,6 +4,7 @@
 #include "common/Validation.hpp"
 #include "law/InterfaceLaw.hpp"
 #include "solver/Nlgs.hpp"
+#include "solver/ProximalNewton.hpp"
 #include <core/Body.hpp>
 #include <core/BodyContainer.hpp>
 #include <core/Interaction.hpp>
@@ -41,9 +42,12 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		sweepOrder  = lastValid.sweepOrder;
 		convergence = lastValid.convergence;
 		sweepFrom   = lastValid.sweepFrom;
+		solver      = lastValid.solver;
+		newtonRho   = lastValid.newtonRho;
+		maxIterations = lastValid.maxIterations;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations };
 }
 
 void MoreauJeanSolver::validate() const
@@ -53,6 +57,10 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.tolerance", tolerance, Range::positive(), "NLGS tolerance");
 	bcm::requireInRange("MoreauJeanSolver.maxSweeps", maxSweeps, Range { 1, 1e9, false, false }, "largest number of sweeps");
 	bcm::requireInRange("MoreauJeanSolver.relaxation", relaxation, Range { 0, 2, true, true }, "relaxation");
+	bcm::requireInRange("MoreauJeanSolver.maxIterations", maxIterations, Range { 1, 1e9, false, false }, "largest number of Newton iterations");
+	bcm::requireInRange("MoreauJeanSolver.newtonRho", newtonRho, Range { 0, 1e12, true, false }, "proximal step");
+	if (solver != "newton" && solver != "nlgs")
+		throw std::invalid_argument("MoreauJeanSolver.solver = '" + solver + "' is invalid: must be 'newton' or 'nlgs'");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
 		throw std::invalid_argument("MoreauJeanSolver.sweepOrder = '" + sweepOrder + "' is invalid: must be 'forward', 'alternating' or 'random'");
 	if (convergence != "velocity" && convergence != "impulse")
@@ -215,6 +223,7 @@ void MoreauJeanSolver::action()
 			p.ra    = geom->points1[k] - bodyState(a).pos;
 			p.rb    = geom->points2[k] - bodyState(b).pos;
 			p.frame = frame;
+			p.law   = bonded ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
 			bcm::solver::computeDelassus(dofs, p);
 			if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
 			const Vec3 uf = bcm::solver::localVelocity(dofs, p);
@@ -278,15 +287,44 @@ void MoreauJeanSolver::action()
 		std::iota(set.baseOrder.begin(), set.baseOrder.end(), 0);
 		std::stable_sort(set.baseOrder.begin(), set.baseOrder.end(), [&](size_t x, size_t y) { return height[x] < height[y]; });
 	}
-	const auto                t0  = std::chrono::steady_clock::now();
-	const bcm::solver::Report rep = bcm::solver::solve(dofs, points, set);
+	const auto          t0 = std::chrono::steady_clock::now();
+	bcm::solver::Report rep, fallback;
+	bool                fellBack = false;
+	if (solver == "newton") {
+		if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
+		bcm::solver::NewtonSettings ns;
+		ns.tolerance = tolerance;
+		// The smallest velocity a step has to resolve: what gravity adds in one step (resting contacts correct
+		// exactly that), else the NLGS floor.  Below it the residual would be judged against round-off: an
+		// intact fragment in flight has zero free relative velocities at its points.
+		ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
+		ns.rho           = newtonRho;
+		ns.maxIterations = maxIterations;
+		const std::vector<BodyDofs> free      = dofs;
+		std::vector<Vec3>           warmStart(points.size());
+		for (size_t k = 0; k < points.size(); ++k) warmStart[k] = points[k].r;
+		rep = newton->solve(dofs, points, ns);
+		if (!rep.converged) { // NLGS from the same start: slow where Newton is fast, but it always ends admissible
+			for (size_t k = 0; k < points.size(); ++k) points[k].r = warmStart[k];
+			dofs     = free;
+			fallback = bcm::solver::solve(dofs, points, set);
+			fellBack = true;
+		}
+	} else fallback = bcm::solver::solve(dofs, points, set);
 	solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-	sweeps    = rep.sweeps;
-	residual  = rep.residual;
-	converged = rep.converged;
-	totalSweeps += rep.sweeps;
-	totalUpdates += rep.updates;
-	if (!rep.converged) ++unconvergedSteps;
+	const bool nlgsDecides = solver == "nlgs" || fellBack;
+	newtonIterations       = rep.sweeps;
+	outerIterations        = rep.outer;
+	totalNewtonIterations += rep.sweeps;
+	totalFactorizations += rep.factorizations;
+	totalLinearIterations += rep.linearIterations;
+	if (fellBack) ++fallbackSteps;
+	sweeps    = fallback.sweeps;
+	residual  = nlgsDecides ? fallback.residual : rep.residual;
+	converged = nlgsDecides ? fallback.converged : rep.converged;
+	totalSweeps += fallback.sweeps;
+	totalUpdates += rep.updates + fallback.updates;
+	if (!converged) ++unconvergedSteps;
 	nPoints = int(points.size());
 
 	// ---------------------------------------------------------------- laws' state, energy split

@@ -1,7 +1,14 @@
 // Moreau–Jean non-smooth contact dynamics for rigid cells (NSCD.md): replaces NewtonIntegrator.
 #pragma once
 #include <core/GlobalEngine.hpp>
+#include <memory>
 #include <string>
+
+namespace bcm {
+namespace solver {
+	class ProximalNewton;
+}
+}
 
 namespace yade {
 
@@ -20,9 +27,12 @@ private:
 		Real        theta, tolerance;
 		int         maxSweeps;
 		Real        relaxation;
-		std::string sweepOrder, convergence, sweepFrom;
+		std::string sweepOrder, convergence, sweepFrom, solver;
+		Real        newtonRho;
+		int         maxIterations;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity" };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30 };
+	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 
 public:
 	// clang-format off
@@ -35,8 +45,14 @@ public:
 		"orientations by the θ-method.\n\n"
 		"Rotations keep the angular momentum L = I ω (world frame): a free rigid body conserves L exactly; the kinetic "
 		"energy change caused by the world-frame inertia turning with the body is reported as *inertiaRotation*. "
-		"Convergence: NLGS stops when the measure of a sweep (:yref:`convergence<MoreauJeanSolver.convergence>`) is below "
-		":yref:`tolerance<MoreauJeanSolver.tolerance>`, or after :yref:`maxSweeps<MoreauJeanSolver.maxSweeps>` sweeps.\n\n"
+		"Two solvers of a step's contact problem (:yref:`solver<MoreauJeanSolver.solver>`): 'newton', a proximal-point "
+		"iteration on the impulses whose subproblems are solved by a semismooth Newton method in the body velocities with a "
+		"sparse Cholesky factorisation — its cost does not grow with the rigidity of bonded clusters; it stops when the natural "
+		"residual of every point's law, in velocity units, has an RMS below :yref:`tolerance<MoreauJeanSolver.tolerance>` times "
+		"the RMS free relative velocity (floor: |g|·dt), or gives the step to NLGS after :yref:`maxIterations<MoreauJeanSolver.maxIterations>` Newton iterations. "
+		"'nlgs' (default): nonlinear Gauss–Seidel, one point at a time; it stops when the measure of a sweep "
+		"(:yref:`convergence<MoreauJeanSolver.convergence>`) is below :yref:`tolerance<MoreauJeanSolver.tolerance>`, or after "
+		":yref:`maxSweeps<MoreauJeanSolver.maxSweeps>` sweeps.\n\n"
 		"Energies (with O.trackEnergy=True; O.energy.total() stays constant): kinetic; gravWork and extForceWork "
 		"(minus the work of gravity and of O.forces); interfaceStored (C·s·Δ stored in intact interfaces, recoverable); "
 		"fracture (stored energy of interfaces at the step they failed); friction (tangential dissipation at cohesionless "
@@ -45,7 +61,10 @@ public:
 		"(minus the work done by prescribed motions: moving walls, blocked DOFs with a velocity).",
 		((Vector3r, gravity, Vector3r::Zero(), , "Gravity acceleration [m/s²]."))
 		((Real, theta, 0.5, Attr::triggerPostLoad, "θ of the position update x⁺ = x⁻ + h[(1-θ)v⁻ + θv⁺], in (0, 1]."))
-		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "NLGS tolerance, > 0, on the measure chosen by :yref:`convergence<MoreauJeanSolver.convergence>`."))
+		((std::string, solver, "nlgs", Attr::triggerPostLoad, "Solver of each step's contact problem: 'nlgs' (nonlinear Gauss–Seidel) or 'newton' (proximal point + semismooth Newton in body velocities, sparse Cholesky; on a step where it does not converge within :yref:`maxIterations<MoreauJeanSolver.maxIterations>`, NLGS solves the step from the same warm start)."))
+		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "Solver tolerance, > 0: for 'newton' on the RMS natural residual of the laws relative to the RMS free relative velocity; for 'nlgs' on the measure chosen by :yref:`convergence<MoreauJeanSolver.convergence>`."))
+		((int, maxIterations, 30, Attr::triggerPostLoad, "'newton': largest number of Newton iterations per step (over all proximal iterations), >= 1; beyond it NLGS solves the step."))
+		((Real, newtonRho, 1e4, Attr::triggerPostLoad, "'newton': proximal step of each point in units of its compliance, ρ_α = newtonRho / W_α,nn, > 0. Larger: fewer proximal iterations, stiffer Newton systems."))
 		((std::string, convergence, "velocity", Attr::triggerPostLoad, "Convergence measure of a sweep: 'velocity' — sqrt(Σ|W_α Δr_α|² / Σ|u_free,α|²), the relative-velocity corrections the sweep still made against the free relative velocities the impulses correct; or 'impulse' — sqrt(Σ|Δr|²/Σ|r|²), much stricter on intact particles, whose impulses are not unique (statically indeterminate) and drift along self-stress states after the motion has converged."))
 		((int, maxSweeps, 1000, Attr::triggerPostLoad, "Largest number of NLGS sweeps per step, >= 1."))
 		((bool, warmStart, true, , "Start each point's impulse from its value at the previous step (same interaction and key)."))
@@ -54,12 +73,18 @@ public:
 		((int, andersonDepth, 6, , "> 0: Anderson acceleration of the NLGS sweep map, combining the last andersonDepth sweeps so as to minimise the combined change (restarted whenever the residual grows; the last iterate is always a plain sweep's, so impulses stay admissible); 0: plain NLGS. Measured on a 100-cell particle: resting 282 -> 5 sweeps per step, 6 m/s impact 595 -> 326."))
 		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))
 		((int, sweeps, 0, Attr::readonly, "NLGS sweeps of the last step."))
+		((int, newtonIterations, 0, Attr::readonly, "'newton': Newton iterations of the last step."))
+		((int, outerIterations, 0, Attr::readonly, "'newton': proximal iterations of the last step."))
+		((long, totalNewtonIterations, 0, Attr::readonly, "'newton': Newton iterations since the engine was created."))
+		((long, fallbackSteps, 0, Attr::readonly, "'newton': steps that Newton did not converge and NLGS solved."))
+		((long, totalFactorizations, 0, Attr::readonly, "'newton': sparse Cholesky factorisations since the engine was created."))
+		((long, totalLinearIterations, 0, Attr::readonly, "'newton': preconditioned conjugate-gradient iterations since the engine was created."))
 		((Real, residual, 0, Attr::readonly, "Final NLGS residual of the last step."))
 		((bool, converged, true, Attr::readonly, "Whether NLGS reached the tolerance at the last step."))
 		((long, totalSweeps, 0, Attr::readonly, "NLGS sweeps since the engine was created."))
-		((long, totalUpdates, 0, Attr::readonly, "Local point solves since the engine was created."))
-		((long, unconvergedSteps, 0, Attr::readonly, "Steps that ended at maxSweeps above the tolerance."))
-		((Real, solveTime, 0, Attr::readonly, "Wall time spent in NLGS sweeps [s] (for benchmarks)."))
+		((long, totalUpdates, 0, Attr::readonly, "Local point solves (NLGS) or point evaluations (Newton) since the engine was created."))
+		((long, unconvergedSteps, 0, Attr::readonly, "Steps that ended at maxSweeps (or maxIterations) above the tolerance."))
+		((Real, solveTime, 0, Attr::readonly, "Wall time spent in the solver proper [s] (for benchmarks)."))
 		((int, nPoints, 0, Attr::readonly, "Contact points in the last step's problem."))
 		((int, nStuck, 0, Attr::readonly, "Intact interface points closed and stuck after the last step."))
 		((int, nAtThreshold, 0, Attr::readonly, "Intact interface points open or slipping after the last step."))

@@ -29,9 +29,10 @@ class ImpactSettings:
 
     velocity [m/s]; cells; seed (tessellation and orientation); diameter [m]; density [kg/m³];
     young [Pa] (only sets the default dt); Cn, Ct [Pa]; Gfn, Gft [J/m²]; mu (cell-cell), mu_plane;
-    en, et (every contact); dt [s] (None: collision_duration); tol, max_sweeps, warm_start,
+    en, et (every contact); dt [s] (None: collision_duration); solver ('newton': proximal Newton in body
+    velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start,
     sweep_order ('forward', 'alternating', 'random'), relaxation (0 < ω < 2), anderson (depth, 0: plain
-    NLGS): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    NLGS) (nlgs; warm_start both): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
@@ -54,7 +55,10 @@ class ImpactSettings:
     en: float = 0.0
     et: float = 0.0
     dt: float = None
+    solver: str = "nlgs"
     tol: float = 1e-4
+    max_iterations: int = 30
+    newton_rho: float = 1e4
     max_sweeps: int = 3000
     warm_start: bool = True
     sweep_order: str = "forward"
@@ -81,7 +85,11 @@ class ImpactSettings:
             setattr(c, name, checks.non_negative(name, getattr(c, name)))
         c.en = checks.real("en", c.en, 0, 1)
         c.et = checks.real("et", c.et, -1, 1)
+        if c.solver not in ("newton", "nlgs"):
+            raise ValueError("solver = %r is invalid: must be 'newton' or 'nlgs'" % (c.solver,))
         c.tol = checks.positive("tol", c.tol)
+        c.max_iterations = checks.integer("max_iterations", c.max_iterations, 1)
+        c.newton_rho = checks.real("newton_rho", c.newton_rho, 0, 1e12, lo_open=True)
         c.max_sweeps = checks.integer("max_sweeps", c.max_sweeps, 1)
         c.points_per_interface = checks.integer("points_per_interface", c.points_per_interface, 3)
         if not isinstance(c.warm_start, bool):
@@ -154,7 +162,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
-    O.engines = scene.engines(gravity=(0, 0, -GRAVITY), tolerance=s.tol, max_sweeps=s.max_sweeps,
+    O.engines = scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, max_sweeps=s.max_sweeps,
+                              maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, warmStart=s.warm_start,
                               sweepOrder=s.sweep_order, relaxation=s.relaxation, andersonDepth=s.anderson)
     O.dt = s.dt
@@ -194,8 +203,10 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
             if now[1] == then[1] and now[0] - then[0] <= s.quiet * W_k_minus:
                 end = "quiet"
                 break
-        say("step %d (t = %.4g s), %d/%d interfaces failed, %d sweeps in the last step, %.0f s"
-            % (steps, steps * s.dt, solver.nFailed, len(particle.interfaces), solver.sweeps, time.perf_counter() - wall0))
+        say("step %d (t = %.4g s), %d/%d interfaces failed, %s in the last step, %.0f s"
+            % (steps, steps * s.dt, solver.nFailed, len(particle.interfaces),
+               "%d sweeps" % solver.sweeps if not solver.newtonIterations or solver.sweeps else
+               "%d Newton iterations" % solver.newtonIterations, time.perf_counter() - wall0))
     if history_every and history["t"][-1] != steps * s.dt:
         _record(history, steps * s.dt, solver.nFailed)
     if s.end_time is not None:
@@ -242,6 +253,11 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "steps": steps,
         "simulated_time": steps * s.dt,
         "sweeps_total": solver.totalSweeps,
+        "newton_iterations_total": solver.totalNewtonIterations,
+        "newton_fallback_steps": solver.fallbackSteps,
+        "factorizations_total": solver.totalFactorizations,
+        "cg_iterations_total": solver.totalLinearIterations,
+        "point_updates_total": solver.totalUpdates,
         "unconverged_steps": solver.unconvergedSteps,
         "max_penetration": solver.maxPenetration,
         "energy_closure_error": budget["closure_error"],
@@ -255,6 +271,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "time_build_s": build_time,
         "time_detection_s": engine_s[1] + engine_s[2],
         "time_solver_s": engine_s[3],
+        "time_solve_proper_s": solver.solveTime,
         "time_python_s": wall - build_time - sum(engine_s),
     })
     if history_every:
@@ -272,4 +289,4 @@ def _record(history, t, failed):
 
 
 #: keys of run()'s result that vary between identical runs (measured times)
-TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_python_s")
+TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_solve_proper_s", "time_python_s")

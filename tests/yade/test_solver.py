@@ -1,4 +1,4 @@
-"""Moreau–Jean solver with NLGS: closed-form cases (issue 4)."""
+"""Moreau–Jean solver: closed-form cases, with NLGS and with the proximal Newton solver."""
 import math
 import unittest
 
@@ -263,6 +263,74 @@ class ImpactOfAParticle(unittest.TestCase):
         state2 = [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) for i in p.cell_ids]
         self.assertEqual(state1, state2)
         self.assertEqual(budget["fracture"], budget2["fracture"])
+
+
+class NewtonSolver(unittest.TestCase):
+    """solver='newton' on the closed-form cases, and against NLGS on a bonded particle."""
+
+    def test_resting_block_carries_m_g_h_without_falling_back(self):
+        O.reset()
+        block = O.bodies[bcm.build_cells([cube(1e-3)], material=bcm.BondedCellMat(density=1000, mu=0.3)).cell_ids[0]]
+        plane = bcm.scene.add_plane(0.0, mu=0.4)
+        O.engines = bcm.scene.engines(solver="newton", tolerance=1e-10)
+        O.dt = 1e-4
+        pos0, m = Vector3(block.state.pos), block.state.mass
+        for _ in range(50):
+            O.step()
+            total = sum(r[0] for r in O.interactions[block.id, plane].phys.impulses)
+            self.assertAlmostEqual(total / (m * G * O.dt), 1.0, delta=1e-8)
+        self.assertLess((block.state.pos - pos0).norm(), 1e-12)
+        self.assertEqual(solver().fallbackSteps, 0)
+        self.assertGreater(solver().totalNewtonIterations, 0)
+        self.assertEqual(solver().totalSweeps, 0)
+
+    def test_drop_without_restitution_stops_on_the_plane(self):
+        O.reset()
+        block = O.bodies[bcm.build_cells([cube(1e-3)], material=bcm.BondedCellMat(density=1000)).cell_ids[0]]
+        bcm.scene.add_plane(0.0, mu=0.4)
+        block.state.vel = Vector3(0, 0, -1.0)
+        O.engines = bcm.scene.engines(solver="newton", tolerance=1e-10)
+        O.dt = 1e-5
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        O.step()
+        self.assertLess(abs(block.state.vel[2]), 1e-9)
+        budget = bcm.scene.energy_budget(KE0)
+        # e = 0: the collision takes exactly the normal kinetic energy (gravity's work included)
+        self.assertLess(budget["closure_error"], 1e-12, budget)
+
+    def particle_run(self, name, steps=12):
+        O.reset()
+        p = bcm.build_particle(n_cells=20, seed=2, orientation="random")
+        bcm.scene.place_above_plane(p, gap=0.0, velocity=(0, 0, -6.0))
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(solver=name, tolerance=1e-8, max_sweeps=20000, maxIterations=200)
+        O.dt = 2e-7
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        for _ in range(steps):
+            O.step()
+        state = [tuple(O.bodies[i].state.vel) for i in p.cell_ids]
+        return state, bcm.scene.energy_budget(KE0), solver().nFailed
+
+    def test_bonded_particle_agrees_with_nlgs_and_closes_the_budget(self):
+        newton, budget, failed = self.particle_run("newton")
+        nlgs, _, failed_nlgs = self.particle_run("nlgs")
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+        self.assertEqual(failed, failed_nlgs)
+        worst = max(abs(a - b) for u, w in zip(newton, nlgs) for a, b in zip(u, w))
+        self.assertLess(worst, 1e-4 * 6.0)  # both at tol 1e-8, on a chaotic fracture: same to 10^-4 of v
+        again, budget2, _ = self.particle_run("newton")
+        self.assertEqual(newton, again)  # bit-identical repeats
+        self.assertEqual(budget["fracture"], budget2["fracture"])
+
+    def test_invalid_newton_settings_are_rejected_by_name(self):
+        s = bcm.MoreauJeanSolver()
+        for name, value, text in (("newtonRho", 0.0, "(0, "), ("maxIterations", 0, "[1,"), ("solver", "cg", "'newton' or 'nlgs'")):
+            with self.assertRaises(ValueError) as ctx:
+                setattr(s, name, value)
+            self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
+            self.assertIn(text, str(ctx.exception))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,56 @@
+#include "ContactProblem.hpp"
+#include <algorithm>
+#include <cmath>
+
+namespace bcm {
+namespace solver {
+
+	Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p)
+	{
+		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
+		const Vec3      rel = (B.v + B.w.cross(p.rb)) - (A.v + A.w.cross(p.ra));
+		return p.frame.transpose() * rel;
+	}
+
+	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p)
+	{
+		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
+		const Mat3      Ra = skew(p.ra), Rb = skew(p.rb);
+		Mat3            world = Mat3::Zero();
+		world.diagonal()      = A.invMass + B.invMass;
+		world -= Ra * A.invInertia * Ra + Rb * B.invInertia * Rb;
+		p.W    = p.frame.transpose() * world * p.frame;
+		p.W    = 0.5 * (p.W + p.W.transpose());
+		p.Winv = p.W.inverse();
+		if (p.law == Law::Cohesive) p.cohesive = law::CohesiveOperator(p.W);
+	}
+
+	void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr)
+	{
+		const Vec3 P = p.frame * dr;
+		BodyDofs & A = bodies[p.a], &B = bodies[p.b];
+		A.v -= A.invMass.cwiseProduct(P);
+		A.w -= A.invInertia * p.ra.cross(P);
+		B.v += B.invMass.cwiseProduct(P);
+		B.w += B.invInertia * p.rb.cross(P);
+	}
+
+	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points)
+	{
+		bodies = free;
+		for (const Point& p : points)
+			if (p.r.squaredNorm() > 0) applyImpulse(bodies, p, p.r);
+	}
+
+	Vec3 projectOnCaps(const Vec3& z, const Caps& caps)
+	{
+		Vec3         out(std::max(z[0], -caps.tension), z[1], z[2]);
+		const double t = z.tail<2>().norm();
+		if (t > caps.shear) out.tail<2>() = caps.shear > 0 ? Vec2(z.tail<2>() * (caps.shear / t)) : Vec2::Zero();
+		return out;
+	}
+
+	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho) { return (p.r - projectOnCaps(p.r - rho * u, capsOf(p, p.r[0]))) / rho; }
+
+} // namespace solver
+} // namespace bcm

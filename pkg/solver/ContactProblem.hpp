@@ -1,0 +1,89 @@
+// The contact problem of one Moreau–Jean step (NSCD.md §1–§3), shared by its solvers: bodies are
+// velocity vectors with inverse masses, points carry their frame, Delassus block, law and impulse.
+// Pure C++; the YADE engine (MoreauJeanSolver) fills these and reads the result.
+#pragma once
+#include "law/LocalSolvers.hpp"
+#include <vector>
+
+namespace bcm {
+namespace solver {
+
+	using law::Mat3;
+	using law::Vec2;
+	using law::Vec3;
+
+	// The matrix of the cross product with r: skew(r) x = r × x.
+	inline Mat3 skew(const Vec3& r)
+	{
+		Mat3 m;
+		m << 0, -r[2], r[1], r[2], 0, -r[0], -r[1], r[0], 0;
+		return m;
+	}
+
+	struct BodyDofs {
+		Vec3 v, w;          // velocity and angular velocity (world), updated by the solve
+		Vec3 invMass;       // per world axis; 0 for a blocked or non-dynamic axis
+		Mat3 invInertia;    // world frame, restricted to the free rotation axes; 0 if non-dynamic
+	};
+
+	enum class Law { Cohesive, SignoriniCoulomb };
+
+	struct Point {
+		int  a, b;          // body indices (into the BodyDofs array); the impulse acts on b, its opposite on a
+		Vec3 ra, rb;        // lever arms: point on a minus a's centre, point on b minus b's centre (world)
+		Mat3 frame;         // columns: normal (from a to b), tangent 1, tangent 2
+		Mat3 W, Winv;       // Delassus block in the local frame and its inverse
+		law::CohesiveOperator cohesive; // W factorised for the cohesive local solve (Law::Cohesive only)
+		Vec3 shift;         // law shift added to the local velocity (gap/h, Δ/h, restitution)
+		Vec3 r;             // impulse in the local frame (warm start in, solution out)
+		Vec3 uRef;          // reference velocity of the point for the convergence measure (its free velocity)
+		Law  law;
+		double mu;          // Coulomb coefficient (SignoriniCoulomb)
+		double tensionCap, shearCap; // C·s·h (Cohesive)
+	};
+
+	struct Report {
+		int    sweeps    = 0;     // NLGS sweeps, or Newton iterations
+		double residual  = 0;
+		bool   converged = true;
+		long   updates   = 0;     // local solves (NLGS) or point evaluations (Newton)
+		int    outer     = 0;     // Newton: proximal (outer) iterations
+		int    factorizations = 0; // Newton: sparse Cholesky factorizations
+		long   linearIterations = 0; // Newton: preconditioned CG iterations
+	};
+
+	// Relative velocity of b with respect to a at the point, in the point's frame.
+	Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p);
+
+	// Delassus block W = Rᵀ[Σ M⁻¹ + rotational terms]R for the point (fills W, Winv and, for a
+	// cohesive point, its factorised form: set p.law first).
+	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p);
+
+	// Adds the world impulse of local impulse `dr` at point p to the bodies' velocities.
+	void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr);
+
+	// Sets the bodies' velocities to `free` plus the effect of every point's impulse: V = V_free + M⁻¹ H r.
+	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points);
+
+	// The admissible impulses of a point for the current iterate, as a box × disk in its frame:
+	// r_n >= -tension, |r_t| <= shear.  Cohesive: the caps C·s·h.  Signorini–Coulomb: tension 0 and
+	// shear μ·max(r_n, 0) of the given normal impulse (Coulomb's threshold at that r_n).
+	struct Caps {
+		double tension, shear;
+	};
+	inline Caps capsOf(const Point& p, double normalImpulse)
+	{
+		if (p.law == Law::Cohesive) return { p.tensionCap, p.shearCap };
+		return { 0., p.mu * (normalImpulse > 0 ? normalImpulse : 0.) };
+	}
+
+	// Euclidean projection of z onto the box × disk of `caps`.
+	Vec3 projectOnCaps(const Vec3& z, const Caps& caps);
+
+	// Natural residual of a point's law in velocity units: (r - P_K(r)(r - ρ u))/ρ with u the law's
+	// velocity (relative velocity + shift) and K(r) its caps at r; zero exactly when the law holds
+	// (Signorini, Coulomb or the cohesive caps), independent of ρ > 0 to first order.
+	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho);
+
+} // namespace solver
+} // namespace bcm

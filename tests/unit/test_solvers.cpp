@@ -1,0 +1,274 @@
+// The step solvers (NLGS and proximal Newton) on small scenes with closed-form answers, and against
+// each other: a resting stack, a pulled bonded pair, a bonded cluster hit from below.
+#include "solver/Nlgs.hpp"
+#include "solver/ProximalNewton.hpp"
+#include <gtest/gtest.h>
+
+using namespace bcm::solver;
+
+namespace {
+
+const double h = 1e-4, g = 9.81;
+
+// Unit-density cubes of side `side`: mass side³, inertia side⁵/6.
+BodyDofs cube(double side, const Vec3& v = Vec3::Zero())
+{
+	BodyDofs b;
+	const double m = side * side * side;
+	b.v            = v;
+	b.w.setZero();
+	b.invMass.setConstant(1 / m);
+	b.invInertia = Mat3::Identity() * (6 / (m * side * side));
+	return b;
+}
+
+BodyDofs ground()
+{
+	BodyDofs b;
+	b.v.setZero();
+	b.w.setZero();
+	b.invMass.setZero();
+	b.invInertia.setZero();
+	return b;
+}
+
+struct Scene {
+	std::vector<BodyDofs> bodies;
+	std::vector<Vec3>     centres;
+	std::vector<Point>    points;
+
+	int add(const BodyDofs& b, const Vec3& centre)
+	{
+		bodies.push_back(b);
+		centres.push_back(centre);
+		return int(bodies.size()) - 1;
+	}
+	// Gravity's free step on every dynamic body.
+	void fall()
+	{
+		for (BodyDofs& b : bodies)
+			if (b.invMass[2] > 0) b.v[2] -= g * h;
+	}
+	// The four corners of the square face between a (below) and b (above), at height z, half-width s.
+	void squareFace(int a, int b, double z, double s, Law law, double capPerPoint = 0, double mu = 0)
+	{
+		for (double x : { -s, s })
+			for (double y : { -s, s }) point(a, b, Vec3(centres[b][0] + x, centres[b][1] + y, z), Vec3::UnitZ(), law, capPerPoint, mu);
+	}
+	void point(int a, int b, const Vec3& x, const Vec3& n, Law law, double cap, double mu)
+	{
+		Point p;
+		p.a = a;
+		p.b = b;
+		p.ra = x - centres[a];
+		p.rb = x - centres[b];
+		const Vec3 t1 = n.unitOrthogonal();
+		p.frame << n, t1, n.cross(t1);
+		p.law = law;
+		computeDelassus(bodies, p);
+		p.shift.setZero();
+		p.r.setZero();
+		p.law        = law;
+		p.mu         = mu;
+		p.tensionCap = p.shearCap = cap;
+		p.uRef                    = localVelocity(bodies, p);
+		points.push_back(p);
+	}
+};
+
+Settings tightNlgs()
+{
+	Settings s;
+	s.tolerance     = 1e-12;
+	s.maxSweeps     = 200000;
+	s.andersonDepth = 0;
+	return s;
+}
+
+// As tight as the Newton systems' conditioning allows (ρ = 10⁴ / W: about 10⁻¹¹).
+NewtonSettings tightNewton()
+{
+	NewtonSettings s;
+	s.tolerance = 1e-10;
+	return s;
+}
+
+double totalNormal(const std::vector<Point>& pts, int a, int b)
+{
+	double sum = 0;
+	for (const Point& p : pts)
+		if (p.a == a && p.b == b) sum += p.r[0];
+	return sum;
+}
+
+// A stack of three unit cubes on the ground: at rest after the step, carrying exactly the weight above.
+Scene restingStack(Law law)
+{
+	Scene s;
+	const int g0 = s.add(ground(), Vec3(0, 0, -0.5));
+	int       below = g0;
+	for (int k = 0; k < 3; ++k) {
+		const int c = s.add(cube(1), Vec3(0, 0, 0.5 + k));
+		s.squareFace(below, c, k, 0.5, law, 1e3, 0.5);
+		below = c;
+	}
+	s.fall();
+	for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
+	return s;
+}
+
+} // namespace
+
+TEST(Solvers, RestingStackCarriesTheWeightAbove)
+{
+	for (Law law : { Law::SignoriniCoulomb, Law::Cohesive }) {
+		Scene newton = restingStack(law), nlgs = restingStack(law);
+		ProximalNewton solver;
+		const Report   rn = solver.solve(newton.bodies, newton.points, tightNewton());
+		const Report   rg = solve(nlgs.bodies, nlgs.points, tightNlgs());
+		EXPECT_TRUE(rn.converged);
+		EXPECT_TRUE(rg.converged);
+		for (int k = 1; k <= 3; ++k) {
+			EXPECT_NEAR(newton.bodies[k].v.norm(), 0, 1e-12 * g * h) << "cube " << k;
+			EXPECT_NEAR(newton.bodies[k].w.norm(), 0, 1e-12 * g * h) << "cube " << k;
+			// contact k-1 -> k carries the weight of cubes k..3 over the step
+			EXPECT_NEAR(totalNormal(newton.points, k - 1, k), (4 - k) * g * h, 1e-10 * g * h);
+			EXPECT_NEAR(totalNormal(nlgs.points, k - 1, k), (4 - k) * g * h, 1e-9 * g * h);
+		}
+		// the stack's problem is statically indeterminate (4 points per face): Newton's impulses are admissible
+		for (const Point& p : newton.points) EXPECT_GE(p.r[0], law == Law::Cohesive ? -p.tensionCap : 0);
+	}
+}
+
+TEST(Solvers, PulledBondedPairHoldsBelowAndOpensAboveTheStrength)
+{
+	// two unit cubes side by side along x, bonded by 4 points of cap c each; the right one pulled by P (impulse)
+	for (double pull : { 0.5, 4.0 }) { // total cap 4 × 0.25 = 1: below, then above
+		Scene s;
+		const int a = s.add(cube(1), Vec3(0, 0, 0)), b = s.add(cube(1), Vec3(1, 0, 0));
+		s.bodies[b].v[0] += pull; // the pull's impulse over the step, per unit mass
+		for (double y : { -0.5, 0.5 })
+			for (double z : { -0.5, 0.5 }) s.point(a, b, Vec3(0.5, y, z), Vec3::UnitX(), Law::Cohesive, 0.25, 0);
+		for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
+		Scene          t = s;
+		ProximalNewton solver;
+		EXPECT_TRUE(solver.solve(s.bodies, s.points, tightNewton()).converged);
+		EXPECT_TRUE(solve(t.bodies, t.points, tightNlgs()).converged);
+		if (pull < 1) { // stuck: they move together, each at pull/2
+			EXPECT_NEAR(s.bodies[a].v[0], pull / 2, 1e-12);
+			EXPECT_NEAR(s.bodies[b].v[0], pull / 2, 1e-12);
+		} else { // open: every point at its cap, the momentum transferred is exactly the total cap
+			EXPECT_NEAR(s.bodies[a].v[0], 1.0, 1e-12);
+			EXPECT_NEAR(s.bodies[b].v[0], pull - 1.0, 1e-12);
+			for (const Point& p : s.points) EXPECT_DOUBLE_EQ(p.r[0], -0.25);
+		}
+		for (int k : { a, b }) {
+			EXPECT_NEAR((s.bodies[k].v - t.bodies[k].v).norm(), 0, 1e-9);
+			EXPECT_NEAR(s.bodies[k].w.norm(), 0, 1e-12);
+		}
+	}
+}
+
+namespace {
+// A 4 × 4 × 2 block of unit cubes bonded face to face (4 points per face), falling at `speed` onto the
+// ground through frictional points under its bottom layer (or under one corner cell only).
+Scene clusterOnGround(double speed, double cap, bool cornerOnly = false)
+{
+	Scene     s;
+	const int g0 = s.add(ground(), Vec3(0, 0, -0.5));
+	int       id[4][4][2];
+	for (int i = 0; i < 4; ++i)
+		for (int j = 0; j < 4; ++j)
+			for (int k = 0; k < 2; ++k) id[i][j][k] = s.add(cube(1, Vec3(0.3 * speed, 0, -speed)), Vec3(i, j, 0.5 + k));
+	auto face = [&](int a, int b, const Vec3& n) {
+		const Vec3 mid = 0.5 * (s.centres[a] + s.centres[b]);
+		const Vec3 t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+		for (double x : { -0.5, 0.5 })
+			for (double y : { -0.5, 0.5 }) s.point(a, b, mid + x * t1 + y * t2, n, Law::Cohesive, cap, 0);
+	};
+	for (int i = 0; i < 4; ++i)
+		for (int j = 0; j < 4; ++j)
+			for (int k = 0; k < 2; ++k) {
+				if (i < 3) face(id[i][j][k], id[i + 1][j][k], Vec3::UnitX());
+				if (j < 3) face(id[i][j][k], id[i][j + 1][k], Vec3::UnitY());
+				if (k < 1) face(id[i][j][k], id[i][j][k + 1], Vec3::UnitZ());
+				if (k == 0 && (!cornerOnly || i + j == 0)) s.squareFace(g0, id[i][j][k], 0, 0.5, Law::SignoriniCoulomb, 0, 0.4);
+			}
+	s.fall();
+	for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
+	return s;
+}
+}
+
+TEST(Solvers, StrongClusterHitFromBelowStopsAsOneBody)
+{
+	Scene          s = clusterOnGround(1.0, 1e6), t = s;
+	ProximalNewton solver;
+	const Report   rn = solver.solve(s.bodies, s.points, tightNewton());
+	Settings       nl = tightNlgs();
+	nl.tolerance         = 1e-10;
+	const Report rg      = solve(t.bodies, t.points, nl);
+	EXPECT_TRUE(rn.converged);
+	EXPECT_LT(rn.sweeps, 40) << "Newton iterations";
+	// e = 0 and μ = 0.4: the normal velocity stops; the tangential one loses μ × the normal impulse
+	const double vn = 1.0 + g * h, vt = 0.3 * 1.0, vtAfter = std::max(0., vt - 0.4 * vn);
+	for (size_t k = 1; k < s.bodies.size(); ++k) {
+		EXPECT_NEAR(s.bodies[k].v[2], 0, 1e-9) << "cell " << k;
+		EXPECT_NEAR(s.bodies[k].v[0], vtAfter, 1e-9) << "cell " << k;
+		EXPECT_NEAR(s.bodies[k].w.norm(), 0, 1e-9) << "cell " << k;
+	}
+	EXPECT_NEAR(s.bodies[5].v[2], t.bodies[5].v[2], 1e-6) << "NLGS, " << rg.sweeps << " sweeps";
+}
+
+TEST(Solvers, WeakClusterHitFromBelowAgreesWithNlgs)
+{
+	// landing on one corner cell, with caps below what stopping the rest needs: interfaces open and slip
+	Scene          s = clusterOnGround(1.0, 0.05, true), t = s;
+	ProximalNewton solver;
+	EXPECT_TRUE(solver.solve(s.bodies, s.points, tightNewton()).converged);
+	EXPECT_TRUE(solve(t.bodies, t.points, tightNlgs()).converged);
+	double worst = 0;
+	for (size_t k = 1; k < s.bodies.size(); ++k) worst = std::max({ worst, (s.bodies[k].v - t.bodies[k].v).norm(), (s.bodies[k].w - t.bodies[k].w).norm() });
+	EXPECT_LT(worst, 1e-8);
+	EXPECT_LT(s.bodies.back().v[2], -0.1); // the far corner still falls
+	int atCap = 0;
+	for (const Point& p : s.points) {
+		const Vec3 u = localVelocity(s.bodies, p) + p.shift;
+		EXPECT_LT(naturalResidual(p, u, 1 / p.W(0, 0)).norm(), 1e-8); // velocities of order 1
+		atCap += p.law == Law::Cohesive && (p.r[0] <= -p.tensionCap || p.r.tail<2>().norm() >= p.shearCap);
+	}
+	EXPECT_GT(atCap, 10);
+}
+
+TEST(Solvers, NewtonImpulsesReproduceTheVelocitiesExactly)
+{
+	// the energy identity needs V = V_free + M⁻¹ H r to round-off, whatever the iteration did
+	Scene                       s    = clusterOnGround(2.0, 0.05);
+	const std::vector<BodyDofs> free = s.bodies;
+	ProximalNewton              solver;
+	NewtonSettings              loose;
+	loose.tolerance = 1e-2;
+	solver.solve(s.bodies, s.points, loose);
+	std::vector<BodyDofs> again;
+	applyAllImpulses(again, free, s.points);
+	for (size_t k = 0; k < s.bodies.size(); ++k) {
+		EXPECT_EQ(s.bodies[k].v, again[k].v);
+		EXPECT_EQ(s.bodies[k].w, again[k].w);
+	}
+}
+
+TEST(Solvers, NewtonKeepsBlockedAxes)
+{
+	Scene s;
+	const int g0 = s.add(ground(), Vec3(0, 0, -0.5));
+	BodyDofs  c  = cube(1, Vec3(1, 0, -1));
+	c.invMass[0] = 0;         // x translation blocked
+	c.invInertia.setZero();   // rotations blocked
+	const int b  = s.add(c, Vec3(0, 0, 0.5));
+	s.squareFace(g0, b, 0, 0.5, Law::SignoriniCoulomb, 0, 0.4);
+	ProximalNewton solver;
+	EXPECT_TRUE(solver.solve(s.bodies, s.points, tightNewton()).converged);
+	EXPECT_DOUBLE_EQ(s.bodies[b].v[0], 1.0);
+	EXPECT_NEAR(s.bodies[b].v[2], 0, 1e-12);
+	EXPECT_EQ(s.bodies[b].w, Vec3::Zero());
+}
