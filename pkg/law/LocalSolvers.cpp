@@ -22,26 +22,33 @@ namespace law {
 	{
 	}
 
-	Vec2 minimizeInDisk(const DiskOperator& S, const Vec2& d, double radius)
+	Vec2 minimizeInDisk(const DiskOperator& S, const Vec2& d, double radius, double* hint)
 	{
 		if (!(radius > 0)) return Vec2::Zero();
 		const Vec2 inside = -(S.inverse * d);
-		if (inside.squaredNorm() <= radius * radius) return inside;
+		if (inside.squaredNorm() <= radius * radius) {
+			if (hint) *hint = 0;
+			return inside;
+		}
 		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
 		const Vec2& s = S.values;
 		const Vec2  e = S.vectors.transpose() * d;
 		// |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, where φ < 0; from there Newton
-		// on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically
-		double lambda = std::max(0., d.norm() / radius - s.maxCoeff());
+		// on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically.  From a hint
+		// above the root, the first Newton step lands below it (concavity): clamped to the bound, it
+		// then converges monotonically too.
+		const double lower  = std::max(0., d.norm() / radius - s.maxCoeff());
+		double       lambda = hint && *hint > lower ? *hint : lower;
 		for (int it = 0; it < 100; ++it) {
 			const double a = e[0] / (s[0] + lambda), b = e[1] / (s[1] + lambda);
 			const double norm = std::sqrt(a * a + b * b);
 			const double phi  = 1 / norm - 1 / radius;
 			const double dphi = (a * a / (s[0] + lambda) + b * b / (s[1] + lambda)) / (norm * norm * norm);
 			const double step = phi / dphi;
-			lambda -= step;
+			lambda            = std::max(lower, lambda - step);
 			if (std::abs(step) <= 1e-15 * (lambda + s.maxCoeff())) break;
 		}
+		if (hint) *hint = lambda;
 		Vec2 x = -S.vectors * Vec2(e[0] / (s[0] + lambda), e[1] / (s[1] + lambda));
 		return x * (radius / x.norm()); // on the circle exactly
 	}
@@ -50,15 +57,15 @@ namespace law {
 
 	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap) { return solveCohesive(CohesiveOperator(W), c, tensionCap, shearCap); }
 
-	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap)
+	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, double* multipliers)
 	{
 		// normal unconstrained: eliminate r_n through its stationarity condition (Schur complement)
 		const Vec2 d  = c.tail<2>() - W.Wtn * (c[0] / W.Wnn);
-		Vec2       rt = minimizeInDisk(W.schur, d, shearCap);
+		Vec2       rt = minimizeInDisk(W.schur, d, shearCap, multipliers);
 		double     rn = -(c[0] + W.Wtn.dot(rt)) / W.Wnn;
 		if (rn < -tensionCap) { // the tension cap binds (convexity: then it binds at the optimum)
 			rn = -tensionCap;
-			rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap);
+			rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap, multipliers ? multipliers + 1 : nullptr);
 		}
 		return Vec3(rn, rt[0], rt[1]);
 	}

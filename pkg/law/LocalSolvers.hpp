@@ -37,8 +37,11 @@ namespace law {
 		explicit CohesiveOperator(const Mat3& W);
 	};
 
-	// minimizeInDisk with the matrix given by its DiskOperator.
-	Vec2 minimizeInDisk(const DiskOperator& S, const Vec2& d, double radius);
+	// minimizeInDisk with the matrix given by its DiskOperator.  `lambda`, if given, is the multiplier of
+	// the disk constraint: a start for the secular equation in, the solution's out (0 inside the disk).
+	// Sweeps reuse a point's last multiplier, so that a point sliding the same way converges in one or
+	// two Newton steps instead of five to ten.
+	Vec2 minimizeInDisk(const DiskOperator& S, const Vec2& d, double radius, double* lambda = nullptr);
 
 	// Intact interface point (rigid-plastic cohesive law, MODEL.md eqs. 6–7):
 	//   u_n >= 0, r_n + tensionCap >= 0, (r_n + tensionCap)·u_n = 0     (shifted Signorini)
@@ -47,7 +50,9 @@ namespace law {
 	// minimisation of ½ rᵀWr + cᵀr over [-tensionCap, ∞) × disk(shearCap), solved exactly, W's
 	// off-diagonal terms included.
 	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap);
-	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap); // the same, factorised
+	// The same, factorised; multipliers (optional, in/out): the disk's with the normal free and with the
+	// tension cap binding (see minimizeInDisk).
+	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, double* multipliers = nullptr);
 
 	// Cohesionless point (failed interface, contact, plane): Signorini–Coulomb,
 	//   r_n >= 0, u_n >= 0, r_n·u_n = 0;  |r_t| <= mu·r_n;  u_t != 0  =>  r_t = -mu·r_n·u_t/|u_t|.

@@ -15,7 +15,7 @@ namespace solver {
 			for (size_t k = 0; k < order.size(); ++k) {
 				Point&     p = points[order[backward ? order.size() - 1 - k : k]];
 				const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
-				const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap)
+				const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, p.diskMultipliers)
 				                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
 				const Vec3 dr = settings.relaxation * (local - p.r);
 				applyImpulse(bodies, p, dr);

@@ -148,3 +148,22 @@ TEST(ContactShift, GapAndRestitution)
 	EXPECT_DOUBLE_EQ(s[0], 0.5 * -3 + 1.5 * 2.0);
 	EXPECT_EQ(contactShift(-0.1, Vec3(2, 0, 0), 0.5, 0, 0.1), Vec3::Zero()); // penetrated: no push-out, separating: no restitution
 }
+
+TEST(MinimizeInDisk, MultiplierHintsFromEitherSideGiveTheSameSolution)
+{
+	Mat2 S;
+	S << 3, 0.8, 0.8, 0.5; // anisotropic: the secular equation is not trivial
+	const Vec2   d(2, -1.5);
+	double       exact = -1;
+	const Vec2   x     = minimizeInDisk(DiskOperator(S), d, 0.3, &exact);
+	EXPECT_GT(exact, 0);
+	for (double hint : { 0.0, 0.5 * exact, 0.99 * exact, 1.01 * exact, 10 * exact, 1e6 }) {
+		double     lambda = hint;
+		const Vec2 y      = minimizeInDisk(DiskOperator(S), d, 0.3, &lambda);
+		EXPECT_NEAR((y - x).norm(), 0, 1e-14) << "hint " << hint;
+		EXPECT_NEAR(lambda, exact, 1e-12 * exact) << "hint " << hint;
+	}
+	double inside = 7;
+	minimizeInDisk(DiskOperator(S), d, 100, &inside);
+	EXPECT_EQ(inside, 0); // interior solution: no multiplier
+}
