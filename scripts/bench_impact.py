@@ -1,6 +1,6 @@
 """Benchmark of the main job: the default impact with each step solver, in the same run; where the time goes.
 
-    scripts/yade-bcm -n -x scripts/bench_impact.py [--solvers newton nlgs] [--repeats 3] [--range]
+    scripts/yade-bcm -n -x scripts/bench_impact.py [--solvers nlgs newton] [--repeats 3] [--range]
                                                    [impact settings as key=value, e.g. cells=200]
 
 For each solver: the median wall time over the repeats, steps, iterations (Newton) or sweeps (NLGS) per
@@ -17,15 +17,13 @@ import sys
 from bcm.impact import ImpactSettings, run
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-parser.add_argument("--solvers", nargs="+", default=["newton", "nlgs"], choices=["newton", "nlgs"], help="solvers to compare (default: both)")
+parser.add_argument("--solvers", nargs="+", default=["nlgs", "newton"], choices=["newton", "nlgs"], help="solvers to compare (default: both)")
 parser.add_argument("--repeats", type=int, default=3, help="runs of the same impact per solver (default 3)")
-parser.add_argument("--nlgs-repeats", type=int, default=1, help="runs with NLGS, which is slow (default 1)")
 parser.add_argument("--range", action="store_true", help="also 1, 2, 4 m/s x seeds 0-2 with the first solver")
 parser.add_argument("settings", nargs="*", help="ImpactSettings overrides, key=value")
 args = parser.parse_args(sys.argv[1:])
-for name in ("repeats", "nlgs_repeats"):
-    if getattr(args, name) < 1:
-        parser.error("--%s %d is invalid: must be >= 1" % (name.replace("_", "-"), getattr(args, name)))
+if args.repeats < 1:
+    parser.error("--repeats %d is invalid: must be >= 1" % args.repeats)
 overrides = {}
 for item in args.settings:
     key, _, value = item.partition("=")
@@ -48,21 +46,22 @@ def median_run(solver, repeats, **extra):
     return r
 
 
-results = {s: median_run(s, args.nlgs_repeats if s == "nlgs" else args.repeats) for s in args.solvers}
+results = {s: median_run(s, args.repeats) for s in args.solvers}
 first = results[args.solvers[0]]
 print("impact: v = %g m/s, %d cells, seed %d, dt = %.3g s, tol = %g (%s)"
       % (first["velocity"], first["N_cells"], first["seed"], first["dt"], first["tol"],
          ", ".join("%s=%s" % kv for kv in overrides.items()) or "defaults"))
 for solver, r in results.items():
     wall, steps = r["wall_time_s"], r["steps"]
-    per = "Newton iterations" if solver == "newton" else "sweeps"
-    print("%s:" % solver)
-    print("  wall time            median %.2f s of %d (%s)" % (wall, len(r["repeat_times"]), ", ".join("%.2f" % t for t in r["repeat_times"])))
-    print("  steps                %d (%.3g s simulated, end: %s), %.1f %s/step, %d steps unconverged"
-          % (steps, r["simulated_time"], r["end_criterion"], r["sweeps_total"] / steps, per, r["unconverged_steps"]))
+    print("  steps                %d (%.3g s simulated, end: %s), %d steps unconverged"
+          % (steps, r["simulated_time"], r["end_criterion"], r["unconverged_steps"]))
     if solver == "newton":
-        print("  linear algebra       %.2f factorisations/step, %.1f CG iterations/step"
-              % (r["factorizations_total"] / steps, r["cg_iterations_total"] / steps))
+        print("  Newton               %.1f iterations/step, %.2f factorisations/step, %.1f CG iterations/step; "
+              "%d steps (%.0f %%) given to NLGS, %.1f NLGS sweeps/step on average"
+              % (r["newton_iterations_total"] / steps, r["factorizations_total"] / steps, r["cg_iterations_total"] / steps,
+                 r["newton_fallback_steps"], 100 * r["newton_fallback_steps"] / steps, r["sweeps_total"] / steps))
+    else:
+        print("  NLGS                 %.1f sweeps/step" % (r["sweeps_total"] / steps))
     print("  cost per point       %.0f ns per point %s (solver proper %.2f s)"
           % (1e9 * r["time_solve_proper_s"] / max(r["point_updates_total"], 1), "evaluation" if solver == "newton" else "update",
              r["time_solve_proper_s"]))
@@ -72,8 +71,8 @@ for solver, r in results.items():
           % (r["D_w"], r["eta"], r["N_f"], r["e_k2"], r["energy_closure_error"], r["identical"]))
 if len(results) == 2:
     a, b = (results[s] for s in args.solvers)
-    print("ratio %s/%s: wall time %.1fx, steps %d vs %d; D_w %+.2f %%, eta %+.2f %%, e_k2 %+.2f %%, N_f %d vs %d"
-          % (args.solvers[1], args.solvers[0], b["wall_time_s"] / a["wall_time_s"], b["steps"], a["steps"],
+    print("wall time of %s / %s: %.2f; steps %d vs %d; %s against it: D_w %+.2f %%, eta %+.2f %%, e_k2 %+.2f %%, N_f %d vs %d"
+          % (args.solvers[1], args.solvers[0], b["wall_time_s"] / a["wall_time_s"], b["steps"], a["steps"], args.solvers[0],
              100 * (a["D_w"] / b["D_w"] - 1), 100 * (a["eta"] / b["eta"] - 1), 100 * (a["e_k2"] / b["e_k2"] - 1), a["N_f"], b["N_f"]))
 campaign = 650
 print("paper campaign: ~%d impacts ~ %.1f h on 2 cores at the %s cost per impact"

@@ -100,7 +100,7 @@ class StableHeap(unittest.TestCase):
         O.dt = 4e-5
         O.trackEnergy = True
         vmax = 0.0
-        for _ in range(2000):  # the last sliding cell stops after ~75 ms
+        for _ in range(3000):  # the last sliding cell stops after 75-105 ms (chaotic: the solver's round-off decides)
             O.step()
             vmax = max(vmax, max(O.bodies[i].state.vel.norm() + O.bodies[i].state.angVel.norm() * p.diameter for i in p.cell_ids))
         penetration = O.engines[-1].maxPenetration
