@@ -111,7 +111,8 @@ class StableHeap(unittest.TestCase):
         self.assertLess(bcm.scene.kinetic_energy(), 1e-9 * abs(budget["gravWork"]))  # at rest
         self.assertLess(max((O.bodies[i].state.pos - x).norm() for i, x in zip(p.cell_ids, pos)), 1e-9 * p.diameter)  # no creep
         self.assertEqual(O.engines[-1].maxPenetration, penetration)  # penetration does not grow at rest
-        self.assertLess(penetration, 0.5 * O.dt * vmax)  # (1-θ) h |u|
+        # (1-θ) h |u_n|, u_n the relative approach speed of two cells: at most 2 vmax (vmax: fastest cell)
+        self.assertLess(penetration, 0.5 * O.dt * 2 * vmax)
         self.assertLess(budget["closure_error"], 1e-9)
         for name in ("collision", "friction"):
             self.assertGreaterEqual(budget[name], 0.0, name)
