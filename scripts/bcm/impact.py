@@ -18,7 +18,7 @@ from . import checks, scene, shapes
 from .fragments import Fragments
 from .particle import build_particle
 from .vtk import VTKWriter
-from bcmpost.quantities import collision_duration, impact_quantities, normalised_stress
+from bcmpost.quantities import VALIDITY_RATIO, collision_duration, impact_quantities, normalised_stress, validity
 
 GRAVITY = 9.81
 
@@ -171,6 +171,14 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     O.timingEnabled = True
     solver = O.engines[-1]
     W_k_minus = 0.5 * particle.mass * s.velocity ** 2
+    valid = validity(s.Cn, s.Ct, s.Gfn, s.Gft, particle.volume, particle.n_cells)
+    if valid["validity_warning"]:
+        sys.stderr.write("impact: WARNING: the interfaces open or slip by up to l = G_f/C = %s before failing, against a "
+                       "mean cell size d_c = %.3g m: l/d_c > %g, outside the model's validity (rigid cells, interfaces "
+                       "on their initial planes need l << d_c)\n"
+                       % ("infinity (C = 0)" if valid["ell_over_cell_size"] is None else
+                          "%.3g m (l/d_c = %.2g)" % (max(valid["ell_n"], valid["ell_t"]), valid["ell_over_cell_size"]),
+                          valid["cell_size"], VALIDITY_RATIO))
     initial = scene.kinetic_energy()
     fragments = Fragments(particle)
     vtk = VTKWriter(particle, vtk_dir, fragments) if vtk_dir else None
@@ -247,6 +255,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "largest_fragment_fraction": fragments.largest_fraction(),
     })
     out.update(impact_quantities(W_k_minus, W_k_plus, out["W_f"], out["s_total"], out["s_failed"], s.Gfn))
+    out.update(valid)
     out.update({
         "normalised_stress": normalised_stress(s.Cn, out["s_total"], s.dt, particle.mass, s.velocity),
         "collision_duration": collision_duration(s.diameter, s.density, s.young),

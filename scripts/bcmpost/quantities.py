@@ -40,3 +40,26 @@ def normalised_stress(Cn, s_total, dt, mass, velocity):
     """C_n s^T δt / (m v): the tensile impulse all interfaces can carry in one step (the collision
     duration) against the particle's momentum."""
     return Cn * s_total * dt / (mass * velocity)
+
+
+#: Largest ℓ/d_c accepted silently.  ℓ = G_f/C is the largest relative displacement an interface takes
+#: before it fails, d_c = (V/N)^(1/3) the mean cell size.  The model keeps the cells rigid and the intact
+#: interfaces on their initial planes, and a failed interface becomes a contact whose gap is the opening:
+#: all of that needs ℓ << d_c.  The paper's parameters give ℓ/d_c <= 0.015 (1 µm against ~140 µm at
+#: C = 1 MPa, G_f <= 2 J/m², 100 cells), so 0.1 flags runs an order of magnitude outside its range.
+VALIDITY_RATIO = 0.1
+
+
+def validity(Cn, Ct, Gfn, Gft, volume, n_cells):
+    """The model's validity check (MODEL.md §2): ℓ_n = G_fn/C_n, ℓ_t = G_ft/C_t [m], the mean cell size
+    d_c [m], the larger ratio ℓ/d_c, and whether it exceeds VALIDITY_RATIO.  A zero strength with a
+    non-zero fracture energy gives ℓ = ∞ (None in JSON): such an interface opens freely and never fails."""
+    def length(G, C):
+        if C > 0:
+            return G / C
+        return 0.0 if G == 0 else None
+    d_c = (volume / n_cells) ** (1.0 / 3.0)
+    ell_n, ell_t = length(Gfn, Cn), length(Gft, Ct)
+    ratio = None if ell_n is None or ell_t is None else max(ell_n, ell_t) / d_c
+    return {"ell_n": ell_n, "ell_t": ell_t, "cell_size": d_c, "ell_over_cell_size": ratio,
+            "validity_warning": ratio is None or ratio > VALIDITY_RATIO}

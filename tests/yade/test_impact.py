@@ -8,6 +8,7 @@ import tempfile
 import unittest
 
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
+from bcmpost.quantities import validity
 from bcmpost.regression import inputs_of, load_reference, mismatches
 from test_bad_input import impact as impact_script
 
@@ -17,7 +18,8 @@ SCRIPTS = os.path.join(REPO, "scripts")
 REQUIRED = ("W_k_minus", "W_k_plus", "W_f", "W_c", "W_stored", "W_friction", "W_collision", "s_total", "s_failed", "D_w",
             "eta", "omega", "e_k2", "chi", "N_cells", "N_interfaces", "N_failed", "N_f", "fragment_masses",
             "largest_fragment_fraction", "dt", "steps", "sweeps_total", "simulated_time", "wall_time_s",
-            "energy_closure_error", "end_criterion", "unconverged_steps")
+            "energy_closure_error", "end_criterion", "unconverged_steps", "ell_n", "ell_t", "cell_size",
+            "ell_over_cell_size", "validity_warning")
 SMALL = dict(cells=12, window=2e-5)
 
 _cache = {}
@@ -48,6 +50,22 @@ class Outputs(unittest.TestCase):
         self.assertEqual(len(r["fragment_masses"]), r["N_f"])
         self.assertEqual(r["dt"], collision_duration(1e-3, 2500, 70e9))
         self.assertAlmostEqual(r["simulated_time"], r["steps"] * r["dt"], delta=1e-15)
+
+    def test_the_validity_check_flags_interfaces_that_open_by_a_cell_size(self):
+        r = small_impact(6.0)
+        self.assertFalse(r["validity_warning"])
+        self.assertLess(r["ell_over_cell_size"], 0.015)  # the paper's range: 1 µm against ~0.2 mm cells
+        self.assertAlmostEqual(r["ell_n"], r["Gfn"] / r["Cn"], delta=1e-18)
+        # weak interfaces (C = 10 kPa, l = 0.1 mm) of 50 cells: l ~ d_c / 2, warned on stderr and in the JSON
+        out = subprocess.run([os.path.join(SCRIPTS, "yade-bcm"), "-n", "-x", os.path.join(SCRIPTS, "impact.py"), "--cells", "50",
+                              "--Cn", "1e4", "--Ct", "1e4", "--end-time", "2e-7"], capture_output=True, text=True)
+        self.assertEqual(out.returncode, 0, out.stderr[-2000:])
+        weak = json.loads(out.stdout.strip().splitlines()[-1])
+        self.assertTrue(weak["validity_warning"])
+        self.assertGreater(weak["ell_over_cell_size"], 0.3)
+        self.assertIn("outside the model's validity", out.stderr)
+        self.assertIsNone(validity(0.0, 1e6, 1.0, 1.0, 1e-9, 10)["ell_over_cell_size"])  # no strength: l infinite
+        self.assertTrue(validity(0.0, 1e6, 1.0, 1.0, 1e-9, 10)["validity_warning"])
 
     def test_damage_grows_with_the_impact_speed_from_zero(self):
         damage = [small_impact(v, seed=1)["D_w"] for v in (0.5, 4.0, 10.0)]
