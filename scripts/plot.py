@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 
 from bcmpost import figures  # noqa: E402
 from bcmpost.fits import damage_form, efficiency_form, fit_omega_star  # noqa: E402
+from bcmpost.quantities import SURFACE_CONVENTIONS, in_surface_convention  # noqa: E402
 
 #: inputs that define a condition (psi = Ct/Cn; window and max_time follow from v by default)
 INPUTS = ("velocity", "cells", "diameter", "density", "young", "Cn", "psi", "Gfn", "Gft", "mu", "mu_plane", "en", "et",
@@ -43,7 +44,9 @@ FIGURES = (
 )
 
 
-def load(paths):
+def load(paths, surface="interfaces"):
+    """The runs of results files, with their surface-dependent quantities in the `surface` convention
+    (bcmpost.quantities.SURFACE_CONVENTIONS)."""
     runs = []
     for path in paths:
         with open(path) as f:
@@ -58,7 +61,7 @@ def load(paths):
                 sys.stderr.write("plot: ignoring line %d of %s (not JSON)\n" % (n, path))
                 continue
             r["psi"] = r["Ct"] / r["Cn"] if r.get("Cn") else None
-            runs.append(r)
+            runs.append(in_surface_convention(r, surface) if "W_k_minus" in r else r)
     return runs
 
 
@@ -152,13 +155,16 @@ def main(argv):
     parser.add_argument("results", nargs="+", help="results files (JSON lines from sweep.py, or impact.py JSONs)")
     parser.add_argument("--out", help="folder for the PNG and CSV files (default: RESULTS without extension + _figures)")
     parser.add_argument("--budget", metavar="RUN.json", help="an impact.py JSON with history (--history K): energy budget over time")
+    parser.add_argument("--surface", default="interfaces", choices=SURFACE_CONVENTIONS,
+                        help="how s and s^T count a failed interface: once ('interfaces', default) or from both cells "
+                             "('faces': W_f, eta doubled, omega, chi halved; D_w, e_k2 unchanged)")
     args = parser.parse_args(argv)
     for p in args.results + ([args.budget] if args.budget else []):
         if not os.path.isfile(p):
             parser.error("%s: no such file" % p)
     out = args.out or os.path.splitext(args.results[0])[0] + "_figures"
     os.makedirs(out, exist_ok=True)
-    runs = load(args.results)
+    runs = load(args.results, args.surface)
     if not runs:
         parser.error("no runs in %s" % ", ".join(args.results))
     make_figures(runs, out, say=print)

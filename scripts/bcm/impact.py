@@ -18,7 +18,8 @@ from . import checks, scene, shapes
 from .fragments import Fragments
 from .particle import build_particle
 from .vtk import VTKWriter
-from bcmpost.quantities import VALIDITY_RATIO, collision_duration, impact_quantities, normalised_stress, validity
+from bcmpost.quantities import (VALIDITY_RATIO, collision_duration, impact_quantities, in_surface_convention,
+                                 normalised_stress, validity)
 
 GRAVITY = 9.81
 
@@ -256,6 +257,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     })
     out.update(impact_quantities(W_k_minus, W_k_plus, out["W_f"], out["s_total"], out["s_failed"], s.Gfn))
     out.update(valid)
+    faces = in_surface_convention(out, "faces")
+    out.update({k + "_faces": faces[k] for k in ("W_f", "W_f_total", "eta", "omega", "chi", "W_c")})
     out.update({
         "normalised_stress": normalised_stress(s.Cn, out["s_total"], s.dt, particle.mass, s.velocity),
         "collision_duration": collision_duration(s.diameter, s.density, s.young),

@@ -63,3 +63,27 @@ def validity(Cn, Ct, Gfn, Gft, volume, n_cells):
     ratio = None if ell_n is None or ell_t is None else max(ell_n, ell_t) / d_c
     return {"ell_n": ell_n, "ell_t": ell_t, "cell_size": d_c, "ell_over_cell_size": ratio,
             "validity_warning": ratio is None or ratio > VALIDITY_RATIO}
+
+
+#: How the created surface s and the total interface area s^T are counted.  'interfaces' (the JSON's
+#: main keys): a failed interface of area a adds a, s^T = Σ interface areas.  'faces': each interface is
+#: counted from both of its cells, a failed one adds the 2a of cohesionless faces it creates; the
+#: paper's wording ("the total cohesionless surface area created") can be read that way.  D_w and e_k²
+#: do not depend on it; W_f, W_f^T and η double, ω and χ halve.
+SURFACE_CONVENTIONS = ("interfaces", "faces")
+
+
+def in_surface_convention(run, surface):
+    """A copy of an impact's result with its surface-dependent quantities in the given convention (the
+    result itself holds the 'interfaces' one)."""
+    if surface not in SURFACE_CONVENTIONS:
+        raise ValueError("surface = %r is invalid: must be one of %s" % (surface, ", ".join(SURFACE_CONVENTIONS)))
+    out = dict(run)
+    if surface == "faces":
+        for key in ("W_f", "W_f_total", "s_total", "s_failed"):
+            if out.get(key) is not None:
+                out[key] = 2 * out[key]
+        out.update(impact_quantities(run["W_k_minus"], run["W_k_plus"], out["W_f"], out["s_total"], out["s_failed"],
+                                     run["Gfn"]))
+    out["surface"] = surface
+    return out

@@ -8,7 +8,7 @@ import tempfile
 import unittest
 
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
-from bcmpost.quantities import validity
+from bcmpost.quantities import in_surface_convention, validity
 from bcmpost.regression import inputs_of, load_reference, mismatches
 from test_bad_input import impact as impact_script
 
@@ -50,6 +50,20 @@ class Outputs(unittest.TestCase):
         self.assertEqual(len(r["fragment_masses"]), r["N_f"])
         self.assertEqual(r["dt"], collision_duration(1e-3, 2500, 70e9))
         self.assertAlmostEqual(r["simulated_time"], r["steps"] * r["dt"], delta=1e-15)
+
+    def test_both_surface_conventions_are_reported(self):
+        r = small_impact(10.0, seed=2)
+        self.assertGreater(r["D_w"], 0)
+        self.assertAlmostEqual(r["eta_faces"], 2 * r["eta"], delta=1e-15 * r["eta"])
+        self.assertAlmostEqual(r["omega_faces"], r["omega"] / 2, delta=1e-15 * r["omega"])
+        self.assertAlmostEqual(r["W_c_faces"], r["W_k_minus"] - r["W_k_plus"] - 2 * r["W_f"], delta=1e-15 * r["W_k_minus"])
+        faces = in_surface_convention(r, "faces")
+        self.assertEqual((faces["D_w"], faces["e_k2"]), (r["D_w"], r["e_k2"]))  # conventions do not change these
+        self.assertEqual(faces["eta"], r["eta_faces"])
+        self.assertEqual(in_surface_convention(r, "interfaces")["eta"], r["eta"])
+        with self.assertRaises(ValueError) as e:
+            in_surface_convention(r, "cells")
+        self.assertIn("surface", str(e.exception))
 
     def test_the_validity_check_flags_interfaces_that_open_by_a_cell_size(self):
         r = small_impact(6.0)
