@@ -29,6 +29,9 @@ add("--Ct", type=float, default=D.Ct, help="tangential strength C_t [Pa] (defaul
 add("--Gf", type=float, help="fracture energy G_f [J/m^2] for both modes (default %s)" % D.Gfn)
 add("--Gfn", type=float, help="normal fracture energy [J/m^2] (default: --Gf)")
 add("--Gft", type=float, help="tangential fracture energy [J/m^2] (default: --Gf)")
+add("--law", default=D.law, choices=("reversible", "plastic"),
+    help="reading of the interface law: open/slipped points pull back and store their work, or keep it as inelastic "
+         "displacement and dissipate it (default %(default)s)")
 add("--psi", type=float, help="C_t/C_n; sets --Ct from --Cn")
 add("--mu", type=float, default=D.mu, help="friction between cells no longer bonded (default %(default)s)")
 add("--mu-plane", type=float, default=D.mu_plane, help="particle-plane friction (default %(default)s)")
@@ -81,7 +84,7 @@ settings = ImpactSettings(
     velocity=args.velocity, cells=args.cells, seed=args.seed, diameter=args.diameter, density=args.density,
     young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
     Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
-    mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, solver=args.solver, tol=args.tol,
+    law=args.law, mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, solver=args.solver, tol=args.tol,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, sweep_order=args.sweep_order, relaxation=args.relaxation, anderson=args.anderson,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,

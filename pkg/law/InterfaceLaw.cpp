@@ -4,13 +4,16 @@
 namespace bcm {
 namespace law {
 
-	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap)
+	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap, Reading reading)
 	{
 		constexpr double strictly = 1 - 1e-12;
-		if (r[0] > -tensionCap * strictly) q.opening = 0;
-		else q.opening = std::max(0., q.opening + h * uPlus[0]);
-		if (r.tail<2>().norm() < shearCap * strictly) q.slip.setZero();
-		else q.slip += h * uPlus.tail<2>();
+		const bool       keep     = reading == Reading::Plastic;
+		if (r[0] > -tensionCap * strictly) {
+			if (!keep) q.opening = 0;
+		} else q.opening = std::max(keep ? q.opening : 0., q.opening + h * uPlus[0]);
+		if (r.tail<2>().norm() < shearCap * strictly) {
+			if (!keep) q.slip.setZero();
+		} else q.slip += h * uPlus.tail<2>();
 	}
 
 	Work interfaceWork(const std::vector<CohesivePoint>& points, const InterfaceParameters& p)

@@ -24,13 +24,33 @@ namespace law {
 	inline double tensionCap(const InterfaceParameters& p, const CohesivePoint& q, double h) { return p.Cn * q.area * h; }
 	inline double shearCap(const InterfaceParameters& p, const CohesivePoint& q, double h) { return p.Ct * q.area * h; }
 
-	// Shift of the local problem of an intact point: its law is written on Δ⁺/h = Δ/h + u⁺.
-	inline Vec3 cohesiveShift(const CohesivePoint& q, double h) { return Vec3(q.opening / h, q.slip[0] / h, q.slip[1] / h); }
+	// The two readings of eqs. (6)–(7) (MODEL.md §2).  Reversible: while Δ ≠ 0 the point pulls back with
+	// C·s until Δ is 0 again, and the work C·Δ is stored.  Plastic: Δ is an inelastic displacement, kept
+	// when the motion stops or reverses (the point then sticks, its force inside the caps), and the
+	// work is dissipated; an opened point does not close again (it carries compression where it is).
+	enum class Reading { Reversible, Plastic };
 
-	// After the solve: Δ_n ← max(0, Δ_n + h u_n), Δ_t ← Δ_t + h u_t.  An impulse strictly inside the
-	// caps means the point is stuck, so Δ stays exactly what it was closed to (0): this removes the
-	// round-off that would otherwise look like a tiny opening.
-	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap);
+	// Shift of the local problem of an intact point.  Reversible: the law is written on Δ⁺/h = Δ/h + u⁺.
+	// Plastic: on u⁺ itself (the opening and slip so far are permanent).
+	inline Vec3 cohesiveShift(const CohesivePoint& q, double h, Reading reading = Reading::Reversible)
+	{
+		if (reading == Reading::Plastic) return Vec3::Zero();
+		return Vec3(q.opening / h, q.slip[0] / h, q.slip[1] / h);
+	}
+
+	// After the solve: Δ_n ← max(0, Δ_n + h u_n), Δ_t ← Δ_t + h u_t while the impulse is at its cap.  An
+	// impulse strictly inside the caps means the point is stuck: reversible, Δ stays exactly what it was
+	// closed to (0), which removes the round-off that would otherwise look like a tiny opening; plastic,
+	// Δ stays what it was.
+	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap,
+	                Reading reading = Reading::Reversible);
+
+	// Work dissipated at a point of the plastic reading between two of its states [J]:
+	// s_α (C_n (Δ_n' - Δ_n) + C_t |Δ_t' - Δ_t|) (openings only grow there).
+	inline double plasticWork(const CohesivePoint& before, const CohesivePoint& after, const InterfaceParameters& p)
+	{
+		return after.area * (p.Cn * (after.opening - before.opening) + p.Ct * (after.slip - before.slip).norm());
+	}
 
 	// Work per unit area of an interface (eqs. 2–3): G_n = Σ s_α C_n Δ_nα / s, G_t = Σ s_α C_t |Δ_tα| / s.
 	struct Work {

@@ -1,6 +1,7 @@
 #include "BondedCellMat.hpp"
 #include "common/Validation.hpp"
 #include <limits>
+#include <stdexcept>
 
 namespace yade {
 
@@ -17,6 +18,8 @@ void BondedCellMat::validate() const
 	bcm::requireInRange("BondedCellMat.mu", mu, Range::nonNegative(), "friction coefficient μ");
 	bcm::requireInRange("BondedCellMat.en", en, Range::closed(0, 1), "normal restitution e_n");
 	bcm::requireInRange("BondedCellMat.et", et, Range::closed(0, 1), "tangential restitution e_t");
+	if (law != "reversible" && law != "plastic")
+		throw std::invalid_argument("BondedCellMat.law = '" + law + "' is invalid: must be 'reversible' or 'plastic'");
 }
 
 void BondedCellMat::Snapshot::restore(BondedCellMat& m) const
@@ -29,6 +32,7 @@ void BondedCellMat::Snapshot::restore(BondedCellMat& m) const
 	m.mu      = mu;
 	m.en      = en;
 	m.et      = et;
+	m.law     = law;
 }
 
 void BondedCellMat::postLoad(BondedCellMat&)

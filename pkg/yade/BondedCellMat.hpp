@@ -34,6 +34,7 @@ public:
 		((Real, mu, 0.4, Attr::triggerPostLoad, "Coulomb friction coefficient μ between cells no longer bonded (failed interfaces, new contacts) [-], in [0, inf). Default 0.4."))
 		((Real, en, 0., Attr::triggerPostLoad, "Normal restitution coefficient e_n (Moreau's weighted velocity) [-], in [0, 1]. Default 0."))
 		((Real, et, 0., Attr::triggerPostLoad, "Tangential restitution coefficient e_t (Moreau's weighted velocity) [-], in [0, 1]. Default 0."))
+		((std::string, law, "reversible", Attr::triggerPostLoad, "Reading of the interface law (MODEL.md §2): 'reversible' (default; while an interface point is open or slipped it pulls back with C·s until closed, its work C·Δ is stored) or 'plastic' (the opening and slip are inelastic: kept when the motion stops or reverses, the point then sticks; the work is dissipated, energy term *plastic*)."))
 		,
 		/* ctor */ createIndex(); density = 2500; lastValid = Snapshot::of(*this);
 		,
@@ -53,7 +54,8 @@ private:
 	// caught ValueError never leaves an invalid material behind.
 	struct Snapshot {
 		Real        density, Cn, Ct, Gfn, Gft, mu, en, et;
-		static Snapshot of(const BondedCellMat& m) { return Snapshot { m.density, m.Cn, m.Ct, m.Gfn, m.Gft, m.mu, m.en, m.et }; }
+		std::string law;
+		static Snapshot of(const BondedCellMat& m) { return Snapshot { m.density, m.Cn, m.Ct, m.Gfn, m.Gft, m.mu, m.en, m.et, m.law }; }
 		void            restore(BondedCellMat& m) const;
 	};
 	Snapshot lastValid;

@@ -26,7 +26,7 @@ using bcm::solver::BodyDofs;
 using bcm::solver::Point;
 
 struct MoreauJeanSolver::StepEnergy {
-	Real kinetic = 0, gravity = 0, force = 0, stored = 0, fracture = 0, friction = 0, collision = 0, rotation = 0, imposed = 0;
+	Real kinetic = 0, gravity = 0, force = 0, stored = 0, plastic = 0, fracture = 0, friction = 0, collision = 0, rotation = 0, imposed = 0;
 };
 
 void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
@@ -133,6 +133,15 @@ namespace {
 	}
 
 	bcm::law::InterfaceParameters parametersOf(const BondedInterfacePhys& phys) { return { phys.Cn, phys.Ct, phys.Gfn, phys.Gft }; }
+
+	bcm::law::Reading readingOf(const BondedInterfacePhys& phys) { return phys.plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible; }
+
+	// Whether a point's impulse is at one of its caps (it opens or slips in this step).
+	bool atCap(const Vec3& r, double tensionCap, double shearCap)
+	{
+		constexpr double strictly = 1 - 1e-12;
+		return r[0] <= -tensionCap * strictly || r.tail<2>().norm() >= shearCap * strictly;
+	}
 }
 
 void MoreauJeanSolver::action()
@@ -237,7 +246,7 @@ void MoreauJeanSolver::action()
 				p.tensionCap = bonded->Cn * q.area * h;
 				p.shearCap   = bonded->Ct * q.area * h;
 				p.mu         = 0;
-				p.shift      = bcm::law::cohesiveShift(q, h);
+				p.shift      = bcm::law::cohesiveShift(q, h, readingOf(*bonded));
 			} else {
 				const Real gap = geom->gap(k);
 				if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);
@@ -346,15 +355,24 @@ void MoreauJeanSolver::action()
 				const int                           idx    = g.keys[k];
 				const bcm::law::InterfaceParameters par    = parametersOf(*g.bonded);
 				bcm::law::CohesivePoint             q      = cohesivePoint(*g.geom, *g.bonded, idx);
-				const Real                          before = bcm::law::storedEnergy(q, par);
-				bcm::law::accumulate(q, p.r, up, h, p.tensionCap, p.shearCap);
-				const Real after = bcm::law::storedEnergy(q, par);
+				const bcm::law::CohesivePoint       was    = q;
+				bcm::law::accumulate(q, p.r, up, h, p.tensionCap, p.shearCap, readingOf(*g.bonded));
 				g.bonded->openings[idx] = q.opening;
 				g.bonded->slips[idx]    = q.slip;
-				E.collision += -(wn + wt) - (after - before);
-				E.stored += after - before;
-				if (bcm::law::atThreshold(q)) ++nAtThreshold;
-				else ++nStuck;
+				if (g.bonded->plastic) { // the work on the opening and slip is dissipated as it happens
+					const Real work = bcm::law::plasticWork(was, q, par);
+					g.bonded->plasticWork += work;
+					E.plastic += work;
+					E.collision += -(wn + wt) - work;
+					if (atCap(p.r, p.tensionCap, p.shearCap)) ++nAtThreshold;
+					else ++nStuck;
+				} else { // stored, recoverable until failure
+					const Real change = bcm::law::storedEnergy(q, par) - bcm::law::storedEnergy(was, par);
+					E.collision += -(wn + wt) - change;
+					E.stored += change;
+					if (bcm::law::atThreshold(q)) ++nAtThreshold;
+					else ++nStuck;
+				}
 			} else {
 				E.friction += -wt;
 				E.collision += -wn;
@@ -371,13 +389,14 @@ void MoreauJeanSolver::action()
 		g.bonded->Gt                          = w.Gt;
 		const bcm::law::Failure mode          = bcm::law::failureMode(w, par);
 		if (mode != bcm::law::Failure::None) {
-			const Real storedNow      = bcm::law::storedEnergy(state, par);
+			// what the fracture consumed: the energy stored in it (reversible), or all it dissipated (plastic)
+			const Real consumed       = g.bonded->plastic ? g.bonded->plasticWork : bcm::law::storedEnergy(state, par);
 			g.bonded->failed          = true;
 			g.bonded->failureMode     = mode == bcm::law::Failure::Normal ? 1 : 2;
 			g.bonded->failureIter     = scene->iter;
-			g.bonded->fractureEnergy  = storedNow;
-			E.fracture += storedNow;
-			E.stored -= storedNow;
+			g.bonded->fractureEnergy  = consumed;
+			E.fracture += consumed;
+			(g.bonded->plastic ? E.plastic : E.stored) -= consumed;
 			Real area = 0;
 			for (const auto& q : state) area += q.area;
 			failedArea += area;
@@ -405,7 +424,7 @@ void MoreauJeanSolver::action()
 		for (const auto& b : *scene->bodies)
 			if (b && steps[b->id].dynamic)
 				kineticChange += kineticEnergy(steps[b->id], dofs[b->id].v, dofs[b->id].w) - kineticEnergy(steps[b->id], steps[b->id].vFree, steps[b->id].wFree);
-		E.imposed = kineticChange + (E.collision + E.friction + E.stored + E.fracture);
+		E.imposed = kineticChange + (E.collision + E.friction + E.stored + E.plastic + E.fracture);
 	}
 
 	// ---------------------------------------------------------------- positions, orientations, velocities
@@ -469,6 +488,7 @@ void MoreauJeanSolver::addEnergies(const StepEnergy& e)
 	scene->energy->add(-e.gravity, "gravWork", gravIx, false);
 	scene->energy->add(-e.force, "extForceWork", forceIx, false);
 	scene->energy->add(e.stored, "interfaceStored", storedIx, false);
+	scene->energy->add(e.plastic, "plastic", plasticIx, false);
 	scene->energy->add(e.fracture, "fracture", fractureIx, false);
 	scene->energy->add(e.friction, "friction", frictionIx, false);
 	scene->energy->add(e.collision, "collision", collisionIx, false);

@@ -54,8 +54,8 @@ public:
 		"(:yref:`convergence<MoreauJeanSolver.convergence>`) is below :yref:`tolerance<MoreauJeanSolver.tolerance>`, or after "
 		":yref:`maxSweeps<MoreauJeanSolver.maxSweeps>` sweeps.\n\n"
 		"Energies (with O.trackEnergy=True; O.energy.total() stays constant): kinetic; gravWork and extForceWork "
-		"(minus the work of gravity and of O.forces); interfaceStored (C·s·Δ stored in intact interfaces, recoverable); "
-		"fracture (stored energy of interfaces at the step they failed); friction (tangential dissipation at cohesionless "
+		"(minus the work of gravity and of O.forces); interfaceStored (C·s·Δ stored in intact interfaces, recoverable; reversible reading); plastic (work dissipated by the openings and slips of intact interfaces, plastic reading); "
+		"fracture (energy consumed by interfaces at the step they failed: stored in them, or dissipated by them in the plastic reading); friction (tangential dissipation at cohesionless "
 		"points); collision (normal dissipation at cohesionless points, and at intact points the impulse work not stored); "
 		"inertiaRotation (minus the kinetic energy change from turning inertia: numerical, vanishes with dt); imposedWork "
 		"(minus the work done by prescribed motions: moving walls, blocked DOFs with a velocity).",
@@ -100,7 +100,7 @@ public:
 		((int, forceIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, storedIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		((int, fractureIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, frictionIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		((int, collisionIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, rotationIx, -1, Attr::hidden | Attr::noSave, "energy index"))
-		((int, imposedIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, imposedIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, plasticIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		,
 		/* ctor */
 		,

@@ -29,7 +29,8 @@ class ImpactSettings:
     """Inputs of one impact; defaults are the paper's where it gives them (MODEL.md §4), else README's.
 
     velocity [m/s]; cells; seed (tessellation and orientation); diameter [m]; density [kg/m³];
-    young [Pa] (only sets the default dt); Cn, Ct [Pa]; Gfn, Gft [J/m²]; mu (cell-cell), mu_plane;
+    young [Pa] (only sets the default dt); Cn, Ct [Pa]; Gfn, Gft [J/m²]; law ('reversible' or 'plastic':
+    the reading of the interface law, BondedCellMat.law); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); solver ('newton': proximal Newton in body
     velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start,
     sweep_order ('forward', 'alternating', 'random'), relaxation (0 < ω < 2), anderson (depth, 0: plain
@@ -51,6 +52,7 @@ class ImpactSettings:
     Ct: float = 1e6
     Gfn: float = 1.0
     Gft: float = 1.0
+    law: str = "reversible"
     mu: float = 0.4
     mu_plane: float = 0.4
     en: float = 0.0
@@ -84,6 +86,8 @@ class ImpactSettings:
         c.young = checks.positive("young", c.young)
         for name in ("Cn", "Ct", "Gfn", "Gft", "mu", "mu_plane"):
             setattr(c, name, checks.non_negative(name, getattr(c, name)))
+        if c.law not in ("reversible", "plastic"):
+            raise ValueError("law = %r is invalid: must be 'reversible' or 'plastic'" % (c.law,))
         c.en = checks.real("en", c.en, 0, 1)
         c.et = checks.real("et", c.et, -1, 1)
         if c.solver not in ("newton", "nlgs"):
@@ -133,7 +137,7 @@ def landing_orientation(s):
 def _exchanged():
     """Energy contacts have taken from the motion so far, sliding friction excepted [J]."""
     e = O.energy
-    return sum(e[k] for k in ("collision", "fracture", "interfaceStored") if k in e.keys())
+    return sum(e[k] for k in ("collision", "fracture", "interfaceStored", "plastic") if k in e.keys())
 
 
 class _Progress:
@@ -158,7 +162,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     s = (settings or ImpactSettings()).checked()
     wall0 = time.perf_counter()
     O.reset()
-    material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et)
+    material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et, law=s.law)
     particle = build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=s.seed, material=material,
                               orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
@@ -244,6 +248,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "W_f": solver.paperFractureEnergy,
         "W_fracture_stored": budget["fracture"],
         "W_stored": budget["interfaceStored"],
+        "W_plastic": budget["plastic"],
         "W_friction": budget["friction"],
         "W_collision": budget["collision"],
         "W_gravity": -budget["gravWork"],

@@ -12,7 +12,7 @@ from yade.minieigenHP import Vector3
 from . import checks
 
 #: O.energy names written by MoreauJeanSolver, and what they hold (see README, "Energy budget").
-ENERGY_TERMS = ("kinetic", "gravWork", "extForceWork", "interfaceStored", "fracture", "friction", "collision",
+ENERGY_TERMS = ("kinetic", "gravWork", "extForceWork", "interfaceStored", "plastic", "fracture", "friction", "collision",
                 "inertiaRotation", "imposedWork")
 
 

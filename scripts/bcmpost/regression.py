@@ -3,7 +3,7 @@ import json
 import math
 
 #: the inputs that define a reference run (the rest of a line is its outputs)
-REFERENCE_INPUTS = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "mu", "mu_plane",
+REFERENCE_INPUTS = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "law", "mu", "mu_plane",
                     "en", "et", "dt", "tol", "max_sweeps", "warm_start", "sweep_order", "relaxation", "anderson",
                     "points_per_interface", "quiet", "window", "max_time", "shape")
 #: outputs compared, relative tolerance for reals; integers must match exactly

@@ -167,3 +167,28 @@ TEST(MinimizeInDisk, MultiplierHintsFromEitherSideGiveTheSameSolution)
 	minimizeInDisk(DiskOperator(S), d, 100, &inside);
 	EXPECT_EQ(inside, 0); // interior solution: no multiplier
 }
+
+TEST(InterfaceState, PlasticReadingKeepsTheOpeningAndSlipWhenStuck)
+{
+	CohesivePoint q;
+	q.area    = 2;
+	q.opening = 1e-9;
+	q.slip    = Vec2(3e-9, -4e-9);
+	const double h = 1e-7, T = 1, S = 1;
+	EXPECT_EQ(cohesiveShift(q, h, Reading::Plastic), Vec3::Zero()); // no pull-back
+	EXPECT_NEAR((cohesiveShift(q, h) - Vec3(1e-9, 3e-9, -4e-9) / h).norm(), 0, 1e-12);
+	CohesivePoint kept = q, reset = q;
+	accumulate(kept, Vec3(0.2, 0.1, 0), Vec3::Zero(), h, T, S, Reading::Plastic); // stuck inside the caps
+	accumulate(reset, Vec3(0.2, 0.1, 0), Vec3::Zero(), h, T, S);
+	EXPECT_EQ(kept.opening, q.opening);
+	EXPECT_EQ(kept.slip, q.slip);
+	EXPECT_EQ(reset.opening, 0);
+	EXPECT_EQ(reset.slip, Vec2::Zero());
+	// at the tension cap and slipping: both grow by h u, and the plastic work is C s (ΔΔ_n + |ΔΔ_t|)
+	CohesivePoint grown = q;
+	accumulate(grown, Vec3(-T, 0, S), Vec3(0.01, 0, 0.02), h, T, S, Reading::Plastic);
+	EXPECT_NEAR(grown.opening, 1e-9 + h * 0.01, 1e-22);
+	EXPECT_NEAR(grown.slip[1], -4e-9 + h * 0.02, 1e-22);
+	const InterfaceParameters p { 1e6, 2e6, 1, 1 };
+	EXPECT_NEAR(plasticWork(q, grown, p), 2 * (1e6 * h * 0.01 + 2e6 * h * 0.02), 1e-15);
+}

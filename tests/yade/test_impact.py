@@ -51,6 +51,16 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["dt"], collision_duration(1e-3, 2500, 70e9))
         self.assertAlmostEqual(r["simulated_time"], r["steps"] * r["dt"], delta=1e-15)
 
+    def test_the_plastic_reading_dissipates_instead_of_storing_and_closes_the_budget(self):
+        r = run(ImpactSettings(velocity=10.0, seed=2, law="plastic", **SMALL), progress=None)
+        self.assertEqual(r["law"], "plastic")
+        self.assertGreater(r["D_w"], 0)
+        self.assertEqual(r["W_stored"], 0.0)
+        self.assertGreaterEqual(r["W_plastic"], 0.0)
+        self.assertGreater(r["W_fracture_stored"], 0.0)  # failed interfaces: all the work they dissipated
+        self.assertLess(r["energy_closure_error"], 1e-9)
+        self.assertEqual(small_impact(10.0, seed=2)["W_plastic"], 0.0)  # the reversible default has none
+
     def test_both_surface_conventions_are_reported(self):
         r = small_impact(10.0, seed=2)
         self.assertGreater(r["D_w"], 0)

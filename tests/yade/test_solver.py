@@ -108,9 +108,9 @@ class OnThePlane(unittest.TestCase):
 class TwoBondedCells(unittest.TestCase):
     a = 1e-3
 
-    def build(self, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0):
+    def build(self, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0, law="reversible"):
         O.reset()
-        self.mat = bcm.BondedCellMat(density=1000, Cn=Cn, Ct=Ct, Gfn=Gfn, Gft=Gft)
+        self.mat = bcm.BondedCellMat(density=1000, Cn=Cn, Ct=Ct, Gfn=Gfn, Gft=Gft, law=law)
         p = bcm.build_cells([cube(self.a), cube(self.a, (self.a, 0, 0))], material=self.mat)
         self.fixed, self.free = [O.bodies[i] for i in p.cell_ids]
         self.fixed.dynamic = False
@@ -177,6 +177,41 @@ class TwoBondedCells(unittest.TestCase):
         self.build(Cn=5e6, Ct=1e6, Gfn=10.0, Gft=0.5)
         self.run_to_failure((0, 1, 0), self.mat.Ct, self.mat.Gft, lambda p: [s.norm() for s in p.slips])
         self.assertEqual(self.I.phys.failureMode, 2)
+
+    def open_then_push_back(self, law):
+        self.build(law=law)
+        self.pull((1, 0, 0), 1.5 * self.mat.Cn * self.s)
+        for _ in range(5):
+            O.step()
+        opened = list(self.I.phys.openings)
+        self.pull((1, 0, 0), -0.5 * self.mat.Cn * self.s)
+        for _ in range(50):
+            O.step()
+        return opened, list(self.I.phys.openings), bcm.scene.energy_budget(0.0)
+
+    def test_plastic_opening_is_kept_when_the_motion_reverses(self):
+        opened, after, budget = self.open_then_push_back("plastic")
+        self.assertGreater(min(opened), 0)
+        self.assertFalse(self.I.phys.failed)
+        self.assertGreaterEqual(min(a - o for a, o in zip(after, opened)), 0)  # kept (it grew while decelerating)
+        self.assertLess(abs(self.free.state.vel[0]), 1e-12)  # stuck where it is: an opened point does not close
+        self.assertEqual(budget["interfaceStored"], 0.0)
+        # the work C_n s Δ_n is dissipated, and is all the interface did
+        self.assertAlmostEqual(budget["plastic"] / (self.mat.Cn * self.s * max(after)), 1.0, delta=1e-9)
+        self.assertAlmostEqual(self.I.phys.plasticWork, budget["plastic"], delta=1e-15)
+        self.assertLess(budget["closure_error"], 1e-9)
+
+    def test_reversible_opening_closes_when_the_motion_reverses(self):
+        opened, after, budget = self.open_then_push_back("reversible")
+        self.assertGreater(min(opened), 0)
+        self.assertEqual(max(after), 0.0)  # pulled back shut
+        self.assertEqual(budget["plastic"], 0.0)
+        self.assertLess(budget["closure_error"], 1e-9)
+
+    def test_invalid_law_reading_is_rejected_by_name(self):
+        with self.assertRaises(ValueError) as ctx:
+            bcm.BondedCellMat(law="elastic")
+        self.assertIn("BondedCellMat.law", str(ctx.exception))
 
     def test_zero_fracture_energy_fails_at_once(self):
         self.build(Gfn=0.0)
