@@ -6,12 +6,11 @@ namespace law {
 
 	void accumulate(CohesivePoint& q, const Vec3& r, const Vec3& uPlus, double h, double tensionCap, double shearCap, Reading reading)
 	{
-		constexpr double strictly = 1 - 1e-12;
-		const bool       keep     = reading == Reading::Plastic;
-		if (r[0] > -tensionCap * strictly) {
+		const bool keep = reading == Reading::Plastic;
+		if (!atTensionCap(r, tensionCap)) {
 			if (!keep) q.opening = 0;
 		} else q.opening = std::max(keep ? q.opening : 0., q.opening + h * uPlus[0]);
-		if (r.tail<2>().norm() < shearCap * strictly) {
+		if (!atShearCap(r, shearCap)) {
 			if (!keep) q.slip.setZero();
 		} else q.slip += h * uPlus.tail<2>();
 	}

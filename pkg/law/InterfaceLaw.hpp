@@ -38,6 +38,11 @@ namespace law {
 		return Vec3(q.opening / h, q.slip[0] / h, q.slip[1] / h);
 	}
 
+	// Whether an impulse is at the tension cap, or at the shear cap (to round-off): the point opens or slips.
+	constexpr double capTolerance = 1e-12;
+	inline bool atTensionCap(const Vec3& r, double tensionCap) { return r[0] <= -tensionCap * (1 - capTolerance); }
+	inline bool atShearCap(const Vec3& r, double shearCap) { return r.tail<2>().norm() >= shearCap * (1 - capTolerance); }
+
 	// After the solve: Δ_n ← max(0, Δ_n + h u_n), Δ_t ← Δ_t + h u_t while the impulse is at its cap.  An
 	// impulse strictly inside the caps means the point is stuck: reversible, Δ stays exactly what it was
 	// closed to (0), which removes the round-off that would otherwise look like a tiny opening; plastic,

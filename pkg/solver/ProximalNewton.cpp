@@ -72,7 +72,6 @@ namespace solver {
 		std::vector<int>                lastBodies; // the slots' bodies and the blocks the factorisation is for
 		std::vector<std::pair<int, int>> lastBlocks;
 		Eigen::VectorXd                 F;        // gradient of Φ at the current velocities
-		double                          denominator = 0;
 
 		int n() const { return int(6 * slots.size()); }
 
@@ -201,16 +200,12 @@ namespace solver {
 			return sum;
 		}
 
-		// Φ at the bodies' current velocities; fills each point's projection and ρ ∂P, and F = ∇Φ.
-		double evaluate(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points)
+		// At the bodies' current velocities: each point's projection P_K(z) and ρ ∂P_K(z), and F = ∇Φ.  (The
+		// line search needs Φ's slope F·δ only, not Φ itself.)
+		void evaluate(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points)
 		{
-			double phi = 0;
-			for (size_t s = 0; s < slots.size(); ++s) {
-				const Vec6 dv = velocityOf(bodies[slots[s].body]) - slots[s].vFree;
-				const Vec6 Mdv = slots[s].M * dv;
-				phi += 0.5 * dv.dot(Mdv);
-				F.segment<6>(6 * s) = Mdv;
-			}
+			for (size_t s = 0; s < slots.size(); ++s)
+				F.segment<6>(6 * s) = slots[s].M * (velocityOf(bodies[slots[s].body]) - slots[s].vFree);
 			for (size_t k = 0; k < points.size(); ++k) {
 				const Point& p    = points[k];
 				PointData&   d    = pd[k];
@@ -218,11 +213,9 @@ namespace solver {
 				const Caps   caps = capsOf(p, p.r[0]);
 				d.p               = projectOnCaps(z, caps);
 				d.K               = projectionJacobian(z, caps, d.rho);
-				phi += (z.squaredNorm() - (z - d.p).squaredNorm()) / (2 * d.rho);
 				if (d.sa >= 0) F.segment<6>(6 * d.sa) -= d.Ga * d.p;
 				if (d.sb >= 0) F.segment<6>(6 * d.sb) -= d.Gb * d.p;
 			}
-			return phi;
 		}
 
 		void setVelocities(std::vector<BodyDofs>& bodies, const Eigen::VectorXd& V) const
@@ -276,16 +269,6 @@ namespace solver {
 		}
 	};
 
-	namespace {
-		double naturalResidualMeasure(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points, const std::vector<PointData>& pd, double denominator, Report& rep)
-		{
-			double sum = 0;
-			for (size_t k = 0; k < points.size(); ++k) sum += naturalResidual(points[k], localVelocity(bodies, points[k]) + points[k].shift, pd[k].rho).squaredNorm();
-			rep.updates += long(points.size());
-			return denominator > 0 ? std::sqrt(sum / denominator) : std::sqrt(sum);
-		}
-	}
-
 	ProximalNewton::ProximalNewton() : ws(new Workspace) {}
 	ProximalNewton::~ProximalNewton() = default;
 
@@ -299,7 +282,12 @@ namespace solver {
 		w.setUp(free, points, set);
 		double denominator = 0;
 		for (const Point& p : points) denominator += p.uRef.squaredNorm() + set.velocityFloor * set.velocityFloor;
-		auto residual = [&]() { return naturalResidualMeasure(bodies, points, w.pd, denominator, rep); };
+		auto residual = [&]() {
+			double sum = 0;
+			for (size_t k = 0; k < points.size(); ++k) sum += naturalResidual(points[k], localVelocity(bodies, points[k]) + points[k].shift, w.pd[k].rho).squaredNorm();
+			rep.updates += long(points.size());
+			return denominator > 0 ? std::sqrt(sum / denominator) : std::sqrt(sum);
+		};
 		rep.residual = residual();
 		if (rep.residual <= set.tolerance) return rep; // the warm start solves the step
 		rep.converged        = false;

@@ -135,13 +135,6 @@ namespace {
 	bcm::law::InterfaceParameters parametersOf(const BondedInterfacePhys& phys) { return { phys.Cn, phys.Ct, phys.Gfn, phys.Gft }; }
 
 	bcm::law::Reading readingOf(const BondedInterfacePhys& phys) { return phys.plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible; }
-
-	// Whether a point's impulse is at one of its caps (it opens or slips in this step).
-	bool atCap(const Vec3& r, double tensionCap, double shearCap)
-	{
-		constexpr double strictly = 1 - 1e-12;
-		return r[0] <= -tensionCap * strictly || r.tail<2>().norm() >= shearCap * strictly;
-	}
 }
 
 void MoreauJeanSolver::action()
@@ -364,7 +357,7 @@ void MoreauJeanSolver::action()
 					g.bonded->plasticWork += work;
 					E.plastic += work;
 					E.collision += -(wn + wt) - work;
-					if (atCap(p.r, p.tensionCap, p.shearCap)) ++nAtThreshold;
+					if (bcm::law::atTensionCap(p.r, p.tensionCap) || bcm::law::atShearCap(p.r, p.shearCap)) ++nAtThreshold;
 					else ++nStuck;
 				} else { // stored, recoverable until failure
 					const Real change = bcm::law::storedEnergy(q, par) - bcm::law::storedEnergy(was, par);

@@ -47,7 +47,8 @@ public:
 		"energy change caused by the world-frame inertia turning with the body is reported as *inertiaRotation*. "
 		"Two solvers of a step's contact problem (:yref:`solver<MoreauJeanSolver.solver>`): 'newton', a proximal-point "
 		"iteration on the impulses whose subproblems are solved by a semismooth Newton method in the body velocities with a "
-		"sparse Cholesky factorisation — its cost does not grow with the rigidity of bonded clusters; it stops when the natural "
+		"sparse Cholesky factorisation, meant for rigid bonded clusters (it pays on stuck ones; on fragmenting particles it is "
+		"measured slower than NLGS: docs/solver.md); it stops when the natural "
 		"residual of every point's law, in velocity units, has an RMS below :yref:`tolerance<MoreauJeanSolver.tolerance>` times "
 		"the RMS free relative velocity (floor: |g|·dt), or gives the step to NLGS after :yref:`maxIterations<MoreauJeanSolver.maxIterations>` Newton iterations. "
 		"'nlgs' (default): nonlinear Gauss–Seidel, one point at a time; it stops when the measure of a sweep "
@@ -79,8 +80,8 @@ public:
 		((long, fallbackSteps, 0, Attr::readonly, "'newton': steps that Newton did not converge and NLGS solved."))
 		((long, totalFactorizations, 0, Attr::readonly, "'newton': sparse Cholesky factorisations since the engine was created."))
 		((long, totalLinearIterations, 0, Attr::readonly, "'newton': preconditioned conjugate-gradient iterations since the engine was created."))
-		((Real, residual, 0, Attr::readonly, "Final NLGS residual of the last step."))
-		((bool, converged, true, Attr::readonly, "Whether NLGS reached the tolerance at the last step."))
+		((Real, residual, 0, Attr::readonly, "Final residual of the last step (of the solver that decided it: Newton, or NLGS)."))
+		((bool, converged, true, Attr::readonly, "Whether the last step's solve reached the tolerance."))
 		((long, totalSweeps, 0, Attr::readonly, "NLGS sweeps since the engine was created."))
 		((long, totalUpdates, 0, Attr::readonly, "Local point solves (NLGS) or point evaluations (Newton) since the engine was created."))
 		((long, unconvergedSteps, 0, Attr::readonly, "Steps that ended at maxSweeps (or maxIterations) above the tolerance."))

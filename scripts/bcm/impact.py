@@ -218,8 +218,9 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                 break
         say("step %d (t = %.4g s), %d/%d interfaces failed, %s in the last step, %.0f s"
             % (steps, steps * s.dt, solver.nFailed, len(particle.interfaces),
-               "%d sweeps" % solver.sweeps if not solver.newtonIterations or solver.sweeps else
-               "%d Newton iterations" % solver.newtonIterations, time.perf_counter() - wall0))
+               "%d sweeps" % solver.sweeps if s.solver == "nlgs" else "%d Newton iterations%s"
+               % (solver.newtonIterations, " + %d NLGS sweeps" % solver.sweeps if solver.sweeps else ""),
+               time.perf_counter() - wall0))
     if history_every and history["t"][-1] != steps * s.dt:
         _record(history, steps * s.dt, solver.nFailed)
     if s.end_time is not None:
