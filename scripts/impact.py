@@ -32,12 +32,19 @@ add("--Gft", type=float, help="tangential fracture energy [J/m^2] (default: --Gf
 add("--law", default=D.law, choices=("reversible", "plastic"),
     help="reading of the interface law: open/slipped points pull back and store their work, or keep it as inelastic "
          "displacement and dissipate it (default %(default)s)")
+add("--failure", default=D.failure, choices=("interface", "point"),
+    help="what fails: the whole interface on its mean work (the paper's eqs. 4-5), or each contact point on its own "
+         "work, as LMGC90 decides it (default %(default)s)")
+add("--interface-points", default=D.interface_points, choices=("ellipse", "vertices"),
+    help="an interface's contact points: on its inertia ellipse (--points-per-interface of them), or at its corners, "
+         "at most 4, as LMGC90 places them (default %(default)s)")
 add("--psi", type=float, help="C_t/C_n; sets --Ct from --Cn")
 add("--mu", type=float, default=D.mu, help="friction between cells no longer bonded (default %(default)s)")
 add("--mu-plane", type=float, default=D.mu_plane, help="particle-plane friction (default %(default)s)")
 add("--en", type=float, default=D.en, help="normal restitution of every contact, in [0, 1] (default %(default)s)")
 add("--et", type=float, default=D.et, help="tangential restitution, in [-1, 1] (default %(default)s)")
 add("--dt", type=float, help="time step = collision duration [s] (default: D sqrt(density/young))")
+add("--theta", type=float, default=D.theta, help="theta of the position update, in (0, 1] (default %(default)s)")
 add("--solver", default=D.solver, choices=("newton", "nlgs"),
     help="step solver: proximal Newton in body velocities, or nonlinear Gauss-Seidel (default %(default)s)")
 add("--tol", type=float, default=D.tol, help="solver tolerance (default %(default)s)")
@@ -48,6 +55,8 @@ add("--no-warm-start", dest="warm_start", action="store_false", help="start ever
 add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "random"), help="NLGS sweep order (default %(default)s)")
 add("--relaxation", type=float, default=D.relaxation, help="NLGS relaxation, in (0, 2) (default %(default)s)")
 add("--anderson", type=int, default=D.anderson, help="Anderson acceleration depth, 0: plain NLGS (default %(default)s)")
+add("--check-every", type=int, default=D.check_every,
+    help="NLGS tests convergence every that many sweeps only (LMGC90: 50) (default %(default)s)")
 add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
 add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")
 add("--window", type=float, help="window of the end criterion [s] (default D/v)")
@@ -84,9 +93,11 @@ settings = ImpactSettings(
     velocity=args.velocity, cells=args.cells, seed=args.seed, diameter=args.diameter, density=args.density,
     young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
     Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
-    law=args.law, mu=args.mu, mu_plane=args.mu_plane, en=args.en, et=args.et, dt=args.dt, solver=args.solver, tol=args.tol,
+    law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
+    en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, sweep_order=args.sweep_order, relaxation=args.relaxation, anderson=args.anderson,
+    check_every=args.check_every,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)
 try:

@@ -54,6 +54,41 @@ namespace geometry {
 		return out;
 	}
 
+	WeightedPoints vertexPoints(const std::vector<Vec3>& polygon, int maxPoints)
+	{
+		if (maxPoints < 3) throw std::invalid_argument("a vertex placement needs at least 3 points to resist relative rotation, got " + std::to_string(maxPoints));
+		if (polygon.size() < 3) throw std::invalid_argument("an interface polygon needs at least 3 vertices");
+		double perimeter = 0;
+		for (size_t k = 0; k < polygon.size(); ++k) perimeter += (polygon[(k + 1) % polygon.size()] - polygon[k]).norm();
+		// repeated vertices first (a clipped polygon may list a vertex twice), then the corners: the vertices
+		// where the boundary turns (a collinear vertex carries none)
+		std::vector<Vec3> poly;
+		for (const Vec3& x : polygon)
+			if (poly.empty() || (x - poly.back()).norm() > 1e-12 * perimeter) poly.push_back(x);
+		while (poly.size() > 1 && (poly.back() - poly.front()).norm() <= 1e-12 * perimeter) poly.pop_back();
+		const size_t                            n = poly.size();
+		std::vector<std::pair<double, size_t>> corners; // (|interior angle - π/2|, index)
+		for (size_t k = 0; k < n && n >= 3; ++k) {
+			const Vec3 in = poly[k] - poly[(k + n - 1) % n], out = poly[(k + 1) % n] - poly[k];
+			if (in.cross(out).norm() <= 1e-9 * in.norm() * out.norm()) continue;
+			const double angle = std::acos(std::clamp(-in.dot(out) / (in.norm() * out.norm()), -1., 1.));
+			corners.emplace_back(std::abs(angle - M_PI / 2), k);
+		}
+		if (corners.size() < 3) throw std::invalid_argument("an interface polygon needs at least 3 corners (it is degenerate)");
+		if (int(corners.size()) > maxPoints) {
+			std::stable_sort(corners.begin(), corners.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+			corners.resize(size_t(maxPoints));
+			std::sort(corners.begin(), corners.end(), [](const auto& x, const auto& y) { return x.second < y.second; });
+		}
+		const double   area = polygonAreaVector(polygon).norm();
+		WeightedPoints out;
+		for (const auto& c : corners) {
+			out.points.push_back(poly[c.second]);
+			out.weights.push_back(area / double(corners.size()));
+		}
+		return out;
+	}
+
 	std::vector<int> planeContactVertices(
 	        const std::vector<double>& distances, const std::vector<Vec3>& vertices, const Vec3& normal, double alert, int maxPoints, const std::vector<int>& previous)
 	{

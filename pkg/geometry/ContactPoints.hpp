@@ -16,6 +16,13 @@ namespace geometry {
 	// lies on the ellipse's major axis.
 	WeightedPoints interfacePoints(const std::vector<Vec3>& polygon, const Vec3& normal, int n);
 
+	// The points LMGC90 puts on a face-to-face contact: the corners of a convex polygon (repeated and collinear
+	// vertices dropped), at most `maxPoints` of them — the ones whose interior angle is nearest a right angle,
+	// kept in the polygon's order — each with the share s/n.  The area is reproduced, the centroid and the
+	// second moment of area only for symmetric polygons (a corner placement resists bending more than the
+	// distributed polygon would).
+	WeightedPoints vertexPoints(const std::vector<Vec3>& polygon, int maxPoints = 4);
+
 	// Unit vector orthogonal to `normal`, chosen deterministically (the first tangent of a local frame).
 	Vec3 someTangent(const Vec3& normal);
 

@@ -63,8 +63,13 @@ namespace law {
 	};
 	Work interfaceWork(const std::vector<CohesivePoint>& points, const InterfaceParameters& p);
 
+	// The work per unit area of one point on its own share (per-point failure, as LMGC90 decides it):
+	// C_n Δ_nα and C_t |Δ_tα|.
+	inline Work pointWork(const CohesivePoint& q, const InterfaceParameters& p) { return Work { p.Cn * q.opening, p.Ct * q.slip.norm() }; }
+
 	enum class Failure { None, Normal, Tangential };
-	// The whole interface fails when G_n >= G_fn or G_t >= G_ft (eqs. 4–5); Normal wins a tie.
+	// The whole interface fails when G_n >= G_fn or G_t >= G_ft (eqs. 4–5); Normal wins a tie.  Applied to
+	// pointWork, the same test decides the failure of one point.
 	Failure failureMode(const Work& w, const InterfaceParameters& p);
 
 	// Energy stored at one point, s_α (C_n Δ_nα + C_t |Δ_tα|) [J], and in the whole interface (recoverable

@@ -111,7 +111,8 @@ namespace solver {
 			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
-			if (rep.residual <= settings.tolerance) {
+			const bool checked = (sweep + 1) % std::max(1, settings.checkEvery) == 0 || sweep + 1 == settings.maxSweeps;
+			if (checked && rep.residual <= settings.tolerance) {
 				rep.converged = true;
 				break;
 			}

@@ -28,6 +28,7 @@ namespace solver {
 		unsigned   seed       = 0;    // for SweepOrder::Random
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
+		int        checkEvery    = 1;   // the convergence test after every checkEvery-th sweep only (LMGC90: 50)
 	};
 
 	// Applies the points' current impulses (warm start) and iterates to convergence.

@@ -20,6 +20,8 @@ void BondedCellMat::validate() const
 	bcm::requireInRange("BondedCellMat.et", et, Range::closed(0, 1), "tangential restitution e_t");
 	if (law != "reversible" && law != "plastic")
 		throw std::invalid_argument("BondedCellMat.law = '" + law + "' is invalid: must be 'reversible' or 'plastic'");
+	if (failure != "interface" && failure != "point")
+		throw std::invalid_argument("BondedCellMat.failure = '" + failure + "' is invalid: must be 'interface' or 'point'");
 }
 
 void BondedCellMat::Snapshot::restore(BondedCellMat& m) const
@@ -33,6 +35,7 @@ void BondedCellMat::Snapshot::restore(BondedCellMat& m) const
 	m.en      = en;
 	m.et      = et;
 	m.law     = law;
+	m.failure = failure;
 }
 
 void BondedCellMat::postLoad(BondedCellMat&)

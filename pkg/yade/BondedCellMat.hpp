@@ -35,6 +35,7 @@ public:
 		((Real, en, 0., Attr::triggerPostLoad, "Normal restitution coefficient e_n (Moreau's weighted velocity) [-], in [0, 1]. Default 0."))
 		((Real, et, 0., Attr::triggerPostLoad, "Tangential restitution coefficient e_t (Moreau's weighted velocity) [-], in [0, 1]. Default 0."))
 		((std::string, law, "reversible", Attr::triggerPostLoad, "Reading of the interface law (MODEL.md §2): 'reversible' (default; while an interface point is open or slipped it pulls back with C·s until closed, its work C·Δ is stored) or 'plastic' (the opening and slip are inelastic: kept when the motion stops or reverses, the point then sticks; the work is dissipated, energy term *plastic*)."))
+		((std::string, failure, "interface", Attr::triggerPostLoad, "Granularity of failure: 'interface' (default, the paper's eqs. 4–5: the whole interface fails when its work per unit area Σ s_α C Δ_α / s reaches G_f) or 'point' (as LMGC90 decides it: each contact point fails on its own work C·Δ_α and becomes a Signorini–Coulomb point; the interface fails when all its points have)."))
 		,
 		/* ctor */ createIndex(); density = 2500; lastValid = Snapshot::of(*this);
 		,
@@ -54,8 +55,8 @@ private:
 	// caught ValueError never leaves an invalid material behind.
 	struct Snapshot {
 		Real        density, Cn, Ct, Gfn, Gft, mu, en, et;
-		std::string law;
-		static Snapshot of(const BondedCellMat& m) { return Snapshot { m.density, m.Cn, m.Ct, m.Gfn, m.Gft, m.mu, m.en, m.et, m.law }; }
+		std::string law, failure;
+		static Snapshot of(const BondedCellMat& m) { return Snapshot { m.density, m.Cn, m.Ct, m.Gfn, m.Gft, m.mu, m.en, m.et, m.law, m.failure }; }
 		void            restore(BondedCellMat& m) const;
 	};
 	Snapshot lastValid;

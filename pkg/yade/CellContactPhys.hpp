@@ -42,6 +42,10 @@ public:
 		((Real, Gft, 0, , "Tangential fracture energy G_ft [J/m²]."))
 		((bool, plastic, false, , "Plastic reading of the law (:yref:`BondedCellMat.law`): openings and slips are kept when the point sticks, their work is dissipated."))
 		((Real, plasticWork, 0, Attr::readonly, "Plastic reading: work dissipated by the interface's points so far [J] (booked as *plastic* while intact, moved to *fracture* when it fails)."))
+		((bool, pointFailure, false, , "Failure decided per point (:yref:`BondedCellMat.failure` = 'point'): a point whose own work C_n·Δ_n or C_t·|Δ_t| reaches Gfn or Gft becomes a Signorini–Coulomb point while the others stay cohesive; the interface fails when all its points have."))
+		((std::vector<int>, failedPoints, , Attr::readonly, "Per point: 0 cohesive, 1 failed in the normal mode, 2 tangential (per-point failure; all equal to failureMode once the interface failed as a whole)."))
+		((std::vector<Real>, pointWork, , Attr::readonly, "Plastic reading: work dissipated by each point so far [J]."))
+		((Real, failedArea, 0, Attr::readonly, "Area of the interface's failed points [m²]: the whole area once it failed, the failed points' shares before (per-point failure)."))
 		((bool, failed, false, Attr::readonly, "Whether the interface has failed (it is then a frictional contact)."))
 		((int, failureMode, 0, Attr::readonly, "0: intact; 1: failed in the normal mode (G_n >= G_fn); 2: tangential."))
 		((long, failureIter, -1, Attr::readonly, "Step at which the interface failed (-1: intact)."))
@@ -53,7 +57,7 @@ public:
 		,
 		/* ctor */ createIndex();
 		,
-		/* py */ .add_property("state", &BondedInterfacePhys::state, "0: intact (closed, stuck), 1: at threshold (open or slipping), 2: failed.")
+		/* py */ .add_property("state", &BondedInterfacePhys::state, "0: intact (closed, stuck), 1: at threshold (open, slipping, or some of its points failed), 2: failed.")
 	);
 	// clang-format on
 	REGISTER_CLASS_INDEX(BondedInterfacePhys, CellContactPhys);

@@ -117,9 +117,12 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::updateInterface(BondedInterfaceGeo
 {
 	BondedInterfaceGeom* g = &geom;
 	if (g->local1.empty()) {
-		if (pointsPerInterface < 3)
+		if (pointPlacement != "ellipse" && pointPlacement != "vertices")
+			throw std::invalid_argument("Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement = '" + pointPlacement + "' is invalid: must be 'ellipse' or 'vertices'");
+		if (pointPlacement == "ellipse" && pointsPerInterface < 3)
 			throw std::invalid_argument("Ig2_Polyhedra_Polyhedra_CellContactGeom.pointsPerInterface = " + std::to_string(pointsPerInterface) + " is invalid: must be >= 3");
-		const auto pts = bcm::geometry::interfacePoints(g->polygon1, g->normal1, pointsPerInterface);
+		const auto pts = pointPlacement == "vertices" ? bcm::geometry::vertexPoints(g->polygon1)
+		                                              : bcm::geometry::interfacePoints(g->polygon1, g->normal1, pointsPerInterface);
 		g->tangent1    = bcm::geometry::someTangent(g->normal1);
 		g->weights.clear();
 		g->keys.clear();

@@ -58,8 +58,10 @@ public:
 		"from the common-plane rule (:yref:`CellCellGeom`: separating axis of largest separation among the face normals and "
 		"edge cross products, overlap of the support features); two cells of the same intact fragment get none (their "
 		"vertex and edge contacts of the tessellation are not interfaces, MODEL.md §1). Fragments are those of "
-		":yref:`MoreauJeanSolver.fragmentOf`. Alert distance as for planes.",
-		((int, pointsPerInterface, 3, , "Contact points per interface (>= 3)."))
+		":yref:`MoreauJeanSolver.fragmentOf`. Alert distance as for planes. With :yref:`pointPlacement<Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement>` "
+		"= 'vertices' the points are instead the polygon's corners, at most 4 (those nearest a right angle), with equal shares, as LMGC90 places them.",
+		((int, pointsPerInterface, 3, , "Contact points per interface on the inertia ellipse (>= 3); not used by the 'vertices' placement."))
+		((std::string, pointPlacement, "ellipse", , "Where an interface's points go: 'ellipse' (default; pointsPerInterface points reproducing the polygon's area, centroid and second moment) or 'vertices' (the polygon's corners, at most 4, nearest a right angle first; shares s/n; LMGC90's face-to-face points)."))
 		((Real, alertDistance, 0, , "Fixed alert distance between cells [m]; 0: automatic, alertSteps × dt × the largest relative speed of their vertices."))
 		((Real, alertSteps, 2, , "Automatic alert distance in steps of relative motion."))
 	);

@@ -26,7 +26,10 @@ using bcm::solver::BodyDofs;
 using bcm::solver::Point;
 
 struct MoreauJeanSolver::StepEnergy {
-	Real kinetic = 0, gravity = 0, force = 0, stored = 0, plastic = 0, fracture = 0, friction = 0, collision = 0, rotation = 0, imposed = 0;
+	Real kinetic = 0, gravity = 0, force = 0, stored = 0, plastic = 0, fracture = 0, rotation = 0, imposed = 0;
+	// dissipation where it happens: at the plane, or between cells (failed interfaces, new contacts, intact points)
+	Real frictionPlane = 0, frictionCells = 0, collisionPlane = 0, collisionCells = 0;
+	Real dissipated() const { return frictionPlane + frictionCells + collisionPlane + collisionCells; }
 };
 
 void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
@@ -45,9 +48,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		solver      = lastValid.solver;
 		newtonRho   = lastValid.newtonRho;
 		maxIterations = lastValid.maxIterations;
+		checkEvery    = lastValid.checkEvery;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery };
 }
 
 void MoreauJeanSolver::validate() const
@@ -59,6 +63,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.relaxation", relaxation, Range { 0, 2, true, true }, "relaxation");
 	bcm::requireInRange("MoreauJeanSolver.maxIterations", maxIterations, Range { 1, 1e9, false, false }, "largest number of Newton iterations");
 	bcm::requireInRange("MoreauJeanSolver.newtonRho", newtonRho, Range { 0, 1e12, true, false }, "proximal step");
+	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	if (solver != "newton" && solver != "nlgs")
 		throw std::invalid_argument("MoreauJeanSolver.solver = '" + solver + "' is invalid: must be 'newton' or 'nlgs'");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
@@ -118,6 +123,7 @@ namespace {
 		CellContactGeom*     geom;
 		CellContactPhys*     phys;
 		BondedInterfacePhys* bonded; // non-null while the interface is intact
+		bool                 plane;  // a cell-plane contact (where its dissipation is booked)
 		size_t               first, count;
 		std::vector<int>     keys;
 	};
@@ -209,10 +215,12 @@ void MoreauJeanSolver::action()
 		if (!steps[a].dynamic && !steps[b].dynamic) continue;
 		auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
 		if (bonded && bonded->failed) bonded = nullptr;
-		Group grp { geom, phys, bonded, points.size(), 0, {} };
+		Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {} };
 		if (bonded && bonded->openings.size() != geom->points1.size()) {
 			bonded->openings.assign(geom->points1.size(), 0);
 			bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
+			bonded->failedPoints.assign(geom->points1.size(), 0);
+			bonded->pointWork.assign(geom->points1.size(), 0);
 		}
 		std::map<int, Vector3r> previous;
 		if (warmStart)
@@ -233,7 +241,7 @@ void MoreauJeanSolver::action()
 			const Vec3 um = frame.transpose() * ((steps[b].v0 + steps[b].w0.cross(p.rb)) - (steps[a].v0 + steps[a].w0.cross(p.ra)));
 			auto       it = previous.find(geom->keys[k]);
 			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
-			if (bonded) {
+			if (bonded && !bonded->failedPoints[k]) {
 				const bcm::law::CohesivePoint q = cohesivePoint(*geom, *bonded, k);
 				p.law        = bcm::solver::Law::Cohesive;
 				p.tensionCap = bonded->Cn * q.area * h;
@@ -247,7 +255,7 @@ void MoreauJeanSolver::action()
 				const Real reach = h * (uf.norm() + um.norm()) * 2;
 				if (gap > reach) continue;
 				p.law        = bcm::solver::Law::SignoriniCoulomb;
-				p.mu         = phys->mu;
+				p.mu         = phys->mu; // a failed point of a still intact interface (per-point failure) included
 				p.tensionCap = p.shearCap = 0;
 				p.shift      = bcm::law::contactShift(gap, um, phys->en, phys->et, h);
 				// a tensile warm start (interface just failed) is outside the cone
@@ -269,6 +277,7 @@ void MoreauJeanSolver::action()
 	set.maxSweeps  = maxSweeps;
 	set.relaxation = relaxation;
 	set.andersonDepth = andersonDepth;
+	set.checkEvery    = checkEvery;
 	set.measure    = convergence == "impulse" ? bcm::solver::Measure::Impulse : bcm::solver::Measure::Velocity;
 	{
 		Real fastest = 0;
@@ -343,7 +352,7 @@ void MoreauJeanSolver::action()
 			const Real   wt = 0.5 * p.r.tail<2>().dot(uf.tail<2>() + up.tail<2>());
 			g.phys->impulses.push_back(p.r);
 			g.phys->impulseKeys.push_back(g.keys[k]);
-			if (g.bonded) {
+			if (p.law == bcm::solver::Law::Cohesive) {
 				// key = point index for interfaces
 				const int                           idx    = g.keys[k];
 				const bcm::law::InterfaceParameters par    = parametersOf(*g.bonded);
@@ -355,51 +364,26 @@ void MoreauJeanSolver::action()
 				if (g.bonded->plastic) { // the work on the opening and slip is dissipated as it happens
 					const Real work = bcm::law::plasticWork(was, q, par);
 					g.bonded->plasticWork += work;
+					g.bonded->pointWork[idx] += work;
 					E.plastic += work;
-					E.collision += -(wn + wt) - work;
+					E.collisionCells += -(wn + wt) - work;
 					if (bcm::law::atTensionCap(p.r, p.tensionCap) || bcm::law::atShearCap(p.r, p.shearCap)) ++nAtThreshold;
 					else ++nStuck;
 				} else { // stored, recoverable until failure
 					const Real change = bcm::law::storedEnergy(q, par) - bcm::law::storedEnergy(was, par);
-					E.collision += -(wn + wt) - change;
+					E.collisionCells += -(wn + wt) - change;
 					E.stored += change;
 					if (bcm::law::atThreshold(q)) ++nAtThreshold;
 					else ++nStuck;
 				}
 			} else {
-				E.friction += -wt;
-				E.collision += -wn;
+				(g.plane ? E.frictionPlane : E.frictionCells) += -wt;
+				(g.plane ? E.collisionPlane : E.collisionCells) += -wn;
 				if (p.r[0] > 0) ++nClosed;
 				else ++nOpen;
 			}
 		}
-		if (!g.bonded) continue;
-		std::vector<bcm::law::CohesivePoint> state;
-		for (size_t k = 0; k < g.geom->weights.size(); ++k) state.push_back(cohesivePoint(*g.geom, *g.bonded, k));
-		const bcm::law::InterfaceParameters par = parametersOf(*g.bonded);
-		const bcm::law::Work                w = bcm::law::interfaceWork(state, par);
-		g.bonded->Gn                          = w.Gn;
-		g.bonded->Gt                          = w.Gt;
-		const bcm::law::Failure mode          = bcm::law::failureMode(w, par);
-		if (mode != bcm::law::Failure::None) {
-			// what the fracture consumed: the energy stored in it (reversible), or all it dissipated (plastic)
-			const Real consumed       = g.bonded->plastic ? g.bonded->plasticWork : bcm::law::storedEnergy(state, par);
-			g.bonded->failed          = true;
-			g.bonded->failureMode     = mode == bcm::law::Failure::Normal ? 1 : 2;
-			g.bonded->failureIter     = scene->iter;
-			g.bonded->fractureEnergy  = consumed;
-			E.fracture += consumed;
-			(g.bonded->plastic ? E.plastic : E.stored) -= consumed;
-			Real area = 0;
-			for (const auto& q : state) area += q.area;
-			failedArea += area;
-			paperFractureEnergy += area * (mode == bcm::law::Failure::Normal ? g.bonded->Gfn : g.bonded->Gft);
-			++nFailed;
-			++nFailedLastStep;
-			// the opening stays as the geometric gap of the cells; the law's memory goes
-			std::fill(g.bonded->openings.begin(), g.bonded->openings.end(), 0);
-			std::fill(g.bonded->slips.begin(), g.bonded->slips.end(), Vector2r::Zero());
-		}
+		if (g.bonded) decideFailure(*g.bonded, *g.geom, E);
 	}
 
 	// ---------------------------------------------------------------- prescribed motions
@@ -417,7 +401,7 @@ void MoreauJeanSolver::action()
 		for (const auto& b : *scene->bodies)
 			if (b && steps[b->id].dynamic)
 				kineticChange += kineticEnergy(steps[b->id], dofs[b->id].v, dofs[b->id].w) - kineticEnergy(steps[b->id], steps[b->id].vFree, steps[b->id].wFree);
-		E.imposed = kineticChange + (E.collision + E.friction + E.stored + E.plastic + E.fracture);
+		E.imposed = kineticChange + (E.dissipated() + E.stored + E.plastic + E.fracture);
 	}
 
 	// ---------------------------------------------------------------- positions, orientations, velocities
@@ -447,6 +431,63 @@ void MoreauJeanSolver::action()
 	}
 	if (scene->trackEnergy) addEnergies(E);
 	if (nFailedLastStep > 0 || fragmentOf.size() != nb) updateFragments();
+}
+
+void MoreauJeanSolver::decideFailure(BondedInterfacePhys& phys, const CellContactGeom& geom, StepEnergy& E)
+{
+	const bcm::law::InterfaceParameters  par = parametersOf(phys);
+	std::vector<bcm::law::CohesivePoint> state;
+	for (size_t k = 0; k < geom.weights.size(); ++k) state.push_back(cohesivePoint(geom, phys, k));
+	const bcm::law::Work w = bcm::law::interfaceWork(state, par);
+	phys.Gn                = w.Gn;
+	phys.Gt                = w.Gt;
+	auto code              = [](bcm::law::Failure mode) { return mode == bcm::law::Failure::Normal ? 1 : 2; };
+	auto energyOf          = [&](bcm::law::Failure mode) { return mode == bcm::law::Failure::Normal ? phys.Gfn : phys.Gft; };
+	// what a fracture consumes: the energy stored (reversible), or all that was dissipated (plastic)
+	auto consume = [&](Real consumed, Real area, bcm::law::Failure mode) {
+		phys.fractureEnergy += consumed;
+		E.fracture += consumed;
+		(phys.plastic ? E.plastic : E.stored) -= consumed;
+		phys.failedArea += area;
+		failedArea += area;
+		paperFractureEnergy += area * energyOf(mode);
+	};
+	auto failWhole = [&](int mode) {
+		phys.failed      = true;
+		phys.failureMode = mode;
+		phys.failureIter = scene->iter;
+		++nFailed;
+		++nFailedLastStep;
+		// the opening stays as the geometric gap of the cells; the law's memory goes
+		std::fill(phys.openings.begin(), phys.openings.end(), 0);
+		std::fill(phys.slips.begin(), phys.slips.end(), Vector2r::Zero());
+	};
+	if (!phys.pointFailure) {
+		const bcm::law::Failure mode = bcm::law::failureMode(w, par);
+		if (mode == bcm::law::Failure::None) return;
+		Real area = 0;
+		for (const auto& q : state) area += q.area;
+		consume(phys.plastic ? phys.plasticWork : bcm::law::storedEnergy(state, par), area, mode);
+		std::fill(phys.failedPoints.begin(), phys.failedPoints.end(), code(mode));
+		failWhole(code(mode));
+		return;
+	}
+	bool all = true;
+	int  last = 0;
+	for (size_t k = 0; k < state.size(); ++k) {
+		if (phys.failedPoints[k]) continue;
+		const bcm::law::Failure mode = bcm::law::failureMode(bcm::law::pointWork(state[k], par), par);
+		if (mode == bcm::law::Failure::None) {
+			all = false;
+			continue;
+		}
+		consume(phys.plastic ? phys.pointWork[k] : bcm::law::storedEnergy(state[k], par), state[k].area, mode);
+		phys.failedPoints[k] = last = code(mode);
+		phys.openings[k]     = 0;
+		phys.slips[k]        = Vector2r::Zero();
+		++nFailedPoints;
+	}
+	if (all && last) failWhole(last);
 }
 
 void MoreauJeanSolver::updateFragments()
@@ -483,8 +524,10 @@ void MoreauJeanSolver::addEnergies(const StepEnergy& e)
 	scene->energy->add(e.stored, "interfaceStored", storedIx, false);
 	scene->energy->add(e.plastic, "plastic", plasticIx, false);
 	scene->energy->add(e.fracture, "fracture", fractureIx, false);
-	scene->energy->add(e.friction, "friction", frictionIx, false);
-	scene->energy->add(e.collision, "collision", collisionIx, false);
+	scene->energy->add(e.frictionPlane, "frictionPlane", frictionPlaneIx, false);
+	scene->energy->add(e.frictionCells, "frictionCells", frictionCellsIx, false);
+	scene->energy->add(e.collisionPlane, "collisionPlane", collisionPlaneIx, false);
+	scene->energy->add(e.collisionCells, "collisionCells", collisionCellsIx, false);
 	scene->energy->add(-e.rotation, "inertiaRotation", rotationIx, false);
 	scene->energy->add(-e.imposed, "imposedWork", imposedIx, false);
 }

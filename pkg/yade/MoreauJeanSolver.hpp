@@ -12,6 +12,9 @@ namespace solver {
 
 namespace yade {
 
+class BondedInterfacePhys;
+class CellContactGeom;
+
 class MoreauJeanSolver : public GlobalEngine {
 public:
 	void action() override;
@@ -23,15 +26,17 @@ public:
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping
 	void addEnergies(const StepEnergy& e);
+	// After the solve: the interface's work, and the failure of the interface or of its points.
+	void decideFailure(BondedInterfacePhys& phys, const CellContactGeom& geom, StepEnergy& E);
 	struct Settings {
 		Real        theta, tolerance;
 		int         maxSweeps;
 		Real        relaxation;
 		std::string sweepOrder, convergence, sweepFrom, solver;
 		Real        newtonRho;
-		int         maxIterations;
+		int         maxIterations, checkEvery;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 
 public:
@@ -56,8 +61,9 @@ public:
 		":yref:`maxSweeps<MoreauJeanSolver.maxSweeps>` sweeps.\n\n"
 		"Energies (with O.trackEnergy=True; O.energy.total() stays constant): kinetic; gravWork and extForceWork "
 		"(minus the work of gravity and of O.forces); interfaceStored (C·s·Δ stored in intact interfaces, recoverable; reversible reading); plastic (work dissipated by the openings and slips of intact interfaces, plastic reading); "
-		"fracture (energy consumed by interfaces at the step they failed: stored in them, or dissipated by them in the plastic reading); friction (tangential dissipation at cohesionless "
-		"points); collision (normal dissipation at cohesionless points, and at intact points the impulse work not stored); "
+		"fracture (energy consumed by interfaces, or by their points with per-point failure, at the step they failed: stored in them, or dissipated by them in the plastic reading); "
+		"frictionPlane and frictionCells (tangential dissipation at cohesionless points against a plane, and between cells); collisionPlane and collisionCells (normal "
+		"dissipation at cohesionless points against a plane, and between cells, the latter with the impulse work at intact points that is not stored); "
 		"inertiaRotation (minus the kinetic energy change from turning inertia: numerical, vanishes with dt); imposedWork "
 		"(minus the work done by prescribed motions: moving walls, blocked DOFs with a velocity).",
 		((Vector3r, gravity, Vector3r::Zero(), , "Gravity acceleration [m/s²]."))
@@ -68,6 +74,7 @@ public:
 		((Real, newtonRho, 1e4, Attr::triggerPostLoad, "'newton': proximal step of each point in units of its compliance, ρ_α = newtonRho / W_α,nn, > 0. Larger: fewer proximal iterations, stiffer Newton systems."))
 		((std::string, convergence, "velocity", Attr::triggerPostLoad, "Convergence measure of a sweep: 'velocity' — sqrt(Σ|W_α Δr_α|² / Σ|u_free,α|²), the relative-velocity corrections the sweep still made against the free relative velocities the impulses correct; or 'impulse' — sqrt(Σ|Δr|²/Σ|r|²), much stricter on intact particles, whose impulses are not unique (statically indeterminate) and drift along self-stress states after the motion has converged."))
 		((int, maxSweeps, 1000, Attr::triggerPostLoad, "Largest number of NLGS sweeps per step, >= 1."))
+		((int, checkEvery, 1, Attr::triggerPostLoad, "NLGS: test convergence every checkEvery sweeps only (LMGC90 checks every 50), >= 1; 1: after every sweep."))
 		((bool, warmStart, true, , "Start each point's impulse from its value at the previous step (same interaction and key)."))
 		((std::string, sweepOrder, "forward", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward' (default; measured fastest), 'alternating' (forward then backward) or 'random' (reshuffled every sweep, reproducibly)."))
 		((std::string, sweepFrom, "gravity", Attr::triggerPostLoad, "Base order of the points in a forward sweep: 'gravity' (from the lowest point up, along -gravity; +z without gravity) or 'stored' (interaction order)."))
@@ -93,14 +100,16 @@ public:
 		((int, nOpen, 0, Attr::readonly, "Cohesionless points not pushing in the last step."))
 		((int, nFailed, 0, Attr::readonly, "Interfaces failed so far."))
 		((int, nFailedLastStep, 0, Attr::readonly, "Interfaces that failed in the last step."))
-		((Real, failedArea, 0, Attr::readonly, "Total area of failed interfaces s [m²]."))
-		((Real, paperFractureEnergy, 0, Attr::readonly, "Σ s·G_f over failed interfaces (G_fn or G_ft after the failure mode) [J]: W_f as the paper defines it."))
+		((int, nFailedPoints, 0, Attr::readonly, "Points that failed on their own so far (per-point failure, :yref:`BondedInterfacePhys.pointFailure`)."))
+		((Real, failedArea, 0, Attr::readonly, "Total area of failed interfaces s [m²] (per-point failure: the failed points' shares)."))
+		((Real, paperFractureEnergy, 0, Attr::readonly, "Σ s·G_f over failed interfaces, or failed points' shares (G_fn or G_ft after the failure mode) [J]: W_f as the paper defines it."))
 		((std::vector<int>, fragmentOf, , Attr::readonly, "Fragment label of each body id (-1: not a cell joined by interfaces): connected components through intact interfaces, labelled by their smallest body id's rank; recomputed on steps where interfaces fail."))
 		((Real, maxPenetration, 0, Attr::readonly, "Largest penetration of a cohesionless point seen at the start of a step [m]."))
 		((int, kineticIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, gravIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		((int, forceIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, storedIx, -1, Attr::hidden | Attr::noSave, "energy index"))
-		((int, fractureIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, frictionIx, -1, Attr::hidden | Attr::noSave, "energy index"))
-		((int, collisionIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, rotationIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, fractureIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, frictionPlaneIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, frictionCellsIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, collisionPlaneIx, -1, Attr::hidden | Attr::noSave, "energy index"))
+		((int, collisionCellsIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, rotationIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		((int, imposedIx, -1, Attr::hidden | Attr::noSave, "energy index")) ((int, plasticIx, -1, Attr::hidden | Attr::noSave, "energy index"))
 		,
 		/* ctor */

@@ -30,11 +30,13 @@ class ImpactSettings:
 
     velocity [m/s]; cells; seed (tessellation and orientation); diameter [m]; density [kg/m³];
     young [Pa] (only sets the default dt); Cn, Ct [Pa]; Gfn, Gft [J/m²]; law ('reversible' or 'plastic':
-    the reading of the interface law, BondedCellMat.law); mu (cell-cell), mu_plane;
-    en, et (every contact); dt [s] (None: collision_duration); solver ('newton': proximal Newton in body
+    the reading of the interface law, BondedCellMat.law); failure ('interface' or 'point': what fails,
+    BondedCellMat.failure); interface_points ('ellipse' or 'vertices': where an interface's points go,
+    Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
+    en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
     velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start,
     sweep_order ('forward', 'alternating', 'random'), relaxation (0 < ω < 2), anderson (depth, 0: plain
-    NLGS) (nlgs; warm_start both): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
@@ -53,11 +55,14 @@ class ImpactSettings:
     Gfn: float = 1.0
     Gft: float = 1.0
     law: str = "reversible"
+    failure: str = "interface"
+    interface_points: str = "ellipse"
     mu: float = 0.4
     mu_plane: float = 0.4
     en: float = 0.0
     et: float = 0.0
     dt: float = None
+    theta: float = 0.5
     solver: str = "nlgs"
     tol: float = 1e-4
     max_iterations: int = 30
@@ -67,6 +72,7 @@ class ImpactSettings:
     sweep_order: str = "forward"
     relaxation: float = 1.0
     anderson: int = 6
+    check_every: int = 1
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
@@ -88,6 +94,11 @@ class ImpactSettings:
             setattr(c, name, checks.non_negative(name, getattr(c, name)))
         if c.law not in ("reversible", "plastic"):
             raise ValueError("law = %r is invalid: must be 'reversible' or 'plastic'" % (c.law,))
+        if c.failure not in ("interface", "point"):
+            raise ValueError("failure = %r is invalid: must be 'interface' or 'point'" % (c.failure,))
+        if c.interface_points not in ("ellipse", "vertices"):
+            raise ValueError("interface_points = %r is invalid: must be 'ellipse' or 'vertices'" % (c.interface_points,))
+        c.theta = checks.real("theta", c.theta, 0, 1, lo_open=True)
         c.en = checks.real("en", c.en, 0, 1)
         c.et = checks.real("et", c.et, -1, 1)
         if c.solver not in ("newton", "nlgs"):
@@ -103,6 +114,7 @@ class ImpactSettings:
             raise ValueError("sweep_order = %r is invalid: must be 'forward', 'alternating' or 'random'" % (c.sweep_order,))
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
+        c.check_every = checks.integer("check_every", c.check_every, 1)
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
@@ -137,7 +149,7 @@ def landing_orientation(s):
 def _exchanged():
     """Energy contacts have taken from the motion so far, sliding friction excepted [J]."""
     e = O.energy
-    return sum(e[k] for k in ("collision", "fracture", "interfaceStored", "plastic") if k in e.keys())
+    return sum(e[k] for k in ("collisionPlane", "collisionCells", "fracture", "interfaceStored", "plastic") if k in e.keys())
 
 
 class _Progress:
@@ -162,15 +174,17 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     s = (settings or ImpactSettings()).checked()
     wall0 = time.perf_counter()
     O.reset()
-    material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et, law=s.law)
+    material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et, law=s.law,
+                             failure=s.failure)
     particle = build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=s.seed, material=material,
                               orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
     O.engines = scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, max_sweeps=s.max_sweeps,
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
-                              points_per_interface=s.points_per_interface, warmStart=s.warm_start,
-                              sweepOrder=s.sweep_order, relaxation=s.relaxation, andersonDepth=s.anderson)
+                              points_per_interface=s.points_per_interface, point_placement=s.interface_points,
+                              warmStart=s.warm_start, sweepOrder=s.sweep_order, relaxation=s.relaxation,
+                              andersonDepth=s.anderson, checkEvery=s.check_every, theta=s.theta)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True
@@ -197,7 +211,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         max_steps = max(1, int(round(s.end_time / s.dt)))
     else:
         max_steps = max(window_steps, int(math.ceil(s.max_time / s.dt)))
-    ring = [(0.0, 0)] * (window_steps + 1)  # (exchanged, failed) of the last window_steps + 1 steps
+    ring = [(0.0, 0.0)] * (window_steps + 1)  # (exchanged, failed area) of the last window_steps + 1 steps
     history = {"t": [], "failed": []}
     say = _Progress(progress)
     end = "time limit"
@@ -205,7 +219,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     while steps < max_steps:
         O.step()
         steps += 1
-        ring[steps % len(ring)] = (_exchanged(), solver.nFailed)
+        ring[steps % len(ring)] = (_exchanged(), solver.failedArea)  # the area also grows when single points fail
         if vtk and steps % vtk_every == 0:
             vtk.write()
         if history_every and (steps % history_every == 0 or steps == 1):
@@ -252,11 +266,16 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "W_plastic": budget["plastic"],
         "W_friction": budget["friction"],
         "W_collision": budget["collision"],
+        "W_friction_plane": budget["frictionPlane"],
+        "W_friction_cells": budget["frictionCells"],
+        "W_collision_plane": budget["collisionPlane"],
+        "W_collision_cells": budget["collisionCells"],
         "W_gravity": -budget["gravWork"],
         "W_inertia_rotation": budget["inertiaRotation"],
         "s_total": particle.total_interface_area,
         "s_failed": solver.failedArea,
         "N_failed": solver.nFailed,
+        "N_failed_points": solver.nFailedPoints,
         "N_f": fragments.count,
         "fragment_masses": fragments.masses(),
         "largest_fragment_fraction": fragments.largest_fraction(),

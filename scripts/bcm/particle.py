@@ -144,10 +144,11 @@ def _cell_body(vertices, faces, material, color):
 
 def _interface_phys(m1, m2):
     # Within one particle both sides share a material; across materials the weaker one governs.
-    # The plastic reading governs if either side has it (it never gives stored energy back).
+    # The plastic reading governs if either side has it (it never gives stored energy back); so does
+    # per-point failure.
     return BondedInterfacePhys(Cn=min(m1.Cn, m2.Cn), Ct=min(m1.Ct, m2.Ct), Gfn=min(m1.Gfn, m2.Gfn), Gft=min(m1.Gft, m2.Gft),
                                mu=min(m1.mu, m2.mu), en=min(m1.en, m2.en), et=min(m1.et, m2.et),
-                               plastic="plastic" in (m1.law, m2.law))
+                               plastic="plastic" in (m1.law, m2.law), pointFailure="point" in (m1.failure, m2.failure))
 
 
 def _to_local(body, points):

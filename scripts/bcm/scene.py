@@ -11,12 +11,15 @@ from yade.minieigenHP import Vector3
 
 from . import checks
 
-#: O.energy names written by MoreauJeanSolver, and what they hold (see README, "Energy budget").
-ENERGY_TERMS = ("kinetic", "gravWork", "extForceWork", "interfaceStored", "plastic", "fracture", "friction", "collision",
-                "inertiaRotation", "imposedWork")
+#: O.energy names written by MoreauJeanSolver, and what they hold (docs/model.md, "Energy budget").
+ENERGY_TERMS = ("kinetic", "gravWork", "extForceWork", "interfaceStored", "plastic", "fracture", "frictionPlane",
+                "frictionCells", "collisionPlane", "collisionCells", "inertiaRotation", "imposedWork")
+#: sums of terms that energy_budget also reports (not counted twice in its total)
+ENERGY_SUMS = {"friction": ("frictionPlane", "frictionCells"), "collision": ("collisionPlane", "collisionCells")}
 
 
-def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_interface=3, alert_distance=0.0,
+def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_interface=3, point_placement="ellipse",
+            alert_distance=0.0,
             bound_margin=0.0, max_plane_points=0, label="solver", **solver_options):
     """The engine list of a bonded-cell simulation; reads as the algorithm:
 
@@ -24,8 +27,11 @@ def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_i
         interfaces and of cell-plane contacts, their physics) -> MoreauJeanSolver (all impulses, motion).
 
     Bounding boxes are enlarged by the distance each cell travels in 3 steps (plus bound_margin [m]),
-    so that the collider proposes cell-plane pairs before they touch.
+    so that the collider proposes cell-plane pairs before they touch. point_placement: 'ellipse'
+    (points_per_interface points on each interface's inertia ellipse) or 'vertices' (its corners, at most 4).
     """
+    if point_placement not in ("ellipse", "vertices"):
+        raise ValueError("point_placement = %r is invalid: must be 'ellipse' or 'vertices'" % (point_placement,))
     gravity = checks.vector3("gravity", gravity)
     checks.non_negative("bound_margin", bound_margin)
     checks.non_negative("alert_distance", alert_distance)
@@ -33,7 +39,8 @@ def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_i
         ForceResetter(),
         InsertionSortCollider([Bo1_Polyhedra_SweptAabb(margin=bound_margin), Bo1_Wall_Aabb()], verletDist=0),
         InteractionLoop(
-            [Ig2_Polyhedra_Polyhedra_CellContactGeom(pointsPerInterface=checks.integer("points_per_interface", points_per_interface, 3)),
+            [Ig2_Polyhedra_Polyhedra_CellContactGeom(pointsPerInterface=checks.integer("points_per_interface", points_per_interface, 3),
+                                                     pointPlacement=point_placement),
              Ig2_Polyhedra_Wall_CellPlaneGeom(alertDistance=alert_distance, maxPoints=checks.integer("max_plane_points", max_plane_points, 0))],
             [Ip2_BondedCellMat_BondedCellMat_CellContactPhys()],
             [Law2_CellContactGeom_CellContactPhys_MoreauJean()]),
@@ -85,6 +92,8 @@ def energy_budget(initial_total):
     terms = {name: (O.energy[name] if name in O.energy.keys() else 0.0) for name in ENERGY_TERMS}
     total = math.fsum(terms.values())
     scale = max(abs(initial_total), math.fsum(abs(v) for v in terms.values()), 1e-300)
+    for name, parts in ENERGY_SUMS.items():
+        terms[name] = math.fsum(terms[p] for p in parts)
     terms["total"] = total
     terms["closure_error"] = abs(total - initial_total) / scale
     return terms

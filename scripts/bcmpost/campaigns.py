@@ -30,10 +30,11 @@ CAMPAIGNS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path
 #: (tests/yade/test_campaign.py checks this table against `impact.py --help`: keep them in step)
 OPTIONS = {
     "velocity": float, "cells": int, "diameter": float, "density": float, "young": float, "Cn": float, "Ct": float,
-    "Gf": float, "Gfn": float, "Gft": float, "law": ("reversible", "plastic"), "psi": float, "mu": float, "mu_plane": float, "en": float, "et": float,
-    "dt": float, "solver": ("newton", "nlgs"), "tol": float, "max_iterations": int, "newton_rho": float,
+    "Gf": float, "Gfn": float, "Gft": float, "law": ("reversible", "plastic"), "failure": ("interface", "point"),
+    "interface_points": ("ellipse", "vertices"), "psi": float, "mu": float, "mu_plane": float, "en": float, "et": float,
+    "dt": float, "theta": float, "solver": ("newton", "nlgs"), "tol": float, "max_iterations": int, "newton_rho": float,
     "max_sweeps": int, "warm_start": bool,
-    "sweep_order": ("forward", "alternating", "random"), "relaxation": float, "anderson": int,
+    "sweep_order": ("forward", "alternating", "random"), "relaxation": float, "anderson": int, "check_every": int,
     "points_per_interface": int, "quiet": float, "window": float, "max_time": float, "end_time": float,
     "shape": ("icosahedron", "sphere"), "landing": ("random", "vertex", "edge", "face"),
 }

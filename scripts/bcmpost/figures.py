@@ -11,7 +11,9 @@ import numpy as np  # noqa: E402
 
 #: the terms of an impact's energy budget, bottom to top in the stacked plot, with their labels
 BUDGET_TERMS = (("kinetic", "kinetic"), ("interfaceStored", "stored in intact interfaces"),
-                ("fracture", "fracture (stored at failure)"), ("collision", "collisions"), ("friction", "friction"),
+                ("plastic", "plastic flow of intact interfaces"), ("fracture", "fracture"),
+                ("collisionCells", "collisions between cells"), ("collisionPlane", "collisions with the plane"),
+                ("frictionCells", "friction between cells"), ("frictionPlane", "friction on the plane"),
                 ("inertiaRotation", "inertia rotation (numerical)"))
 
 
@@ -22,7 +24,7 @@ def energy_budget_plot(result, path):
     if not h or not h.get("t"):
         raise ValueError("energy_budget_plot: the result has no history (run the impact with --history K or --plot)")
     t = 1e6 * np.array(h["t"])
-    layers = [np.array(h[k]) for k, _ in BUDGET_TERMS]
+    layers = [np.array(h.get(k, [0.0] * len(h["t"]))) for k, _ in BUDGET_TERMS]
     supplied = result["W_k_minus"] - np.array(h["gravWork"])
     fig, ax = plt.subplots(figsize=(9, 4.5))
     ax.stackplot(t, [1e6 * y for y in layers], labels=[label for _, label in BUDGET_TERMS], alpha=0.85)

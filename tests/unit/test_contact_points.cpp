@@ -35,6 +35,42 @@ TEST(InterfacePoints, ReproduceAreaCentroidAndSecondMoment)
 	EXPECT_THROW(interfacePoints(rect, Vec3(0, 0, 1), 2), std::invalid_argument);
 }
 
+TEST(VertexPoints, CornersWithEqualSharesOfTheArea)
+{
+	// a 2 × 1 rectangle with a repeated and a collinear vertex: its 4 corners, each with s/4, centroid exact
+	const std::vector<Vec3> rect { Vec3(0, 0, 0.5), Vec3(1, 0, 0.5), Vec3(2, 0, 0.5), Vec3(2, 1, 0.5), Vec3(2, 1, 0.5), Vec3(0, 1, 0.5) };
+	const WeightedPoints    w = vertexPoints(rect);
+	ASSERT_EQ(w.points.size(), 4u);
+	const std::vector<Vec3> corners { Vec3(0, 0, 0.5), Vec3(2, 0, 0.5), Vec3(2, 1, 0.5), Vec3(0, 1, 0.5) };
+	Vec3 c = Vec3::Zero();
+	for (size_t k = 0; k < 4; ++k) {
+		EXPECT_EQ(w.points[k], corners[k]) << "the polygon's corners, in its order";
+		EXPECT_NEAR(w.weights[k], 0.5, 1e-15);
+		c += w.weights[k] * w.points[k] / 2.0;
+	}
+	EXPECT_NEAR((c - Vec3(1, 0.5, 0.5)).norm(), 0, 1e-15);
+	// a triangle keeps its 3 corners, with s/3 each
+	const std::vector<Vec3> tri { Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(0, 3, 0) };
+	const WeightedPoints    t = vertexPoints(tri);
+	ASSERT_EQ(t.points.size(), 3u);
+	for (double s : t.weights) EXPECT_NEAR(s, 1.5, 1e-15);
+	// a regular hexagon has no right angle: 4 of its 6 corners, the shares still sum to its area
+	std::vector<Vec3> hex;
+	for (int k = 0; k < 6; ++k) hex.emplace_back(std::cos(k * M_PI / 3), std::sin(k * M_PI / 3), 0);
+	const WeightedPoints h = vertexPoints(hex);
+	ASSERT_EQ(h.points.size(), 4u);
+	double area = 0;
+	for (double s : h.weights) area += s;
+	EXPECT_NEAR(area, 1.5 * std::sqrt(3.0), 1e-14);
+	// a pentagon with one corner nearer 90° than the others loses its flattest corner first
+	const std::vector<Vec3> house { Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(2, 1, 0), Vec3(1, 1.2, 0), Vec3(0, 1, 0) };
+	const WeightedPoints    p = vertexPoints(house);
+	ASSERT_EQ(p.points.size(), 4u);
+	for (const Vec3& x : p.points) EXPECT_NE(x, Vec3(1, 1.2, 0)) << "the ridge (angle ≈ 157°) is dropped";
+	EXPECT_THROW(vertexPoints(rect, 2), std::invalid_argument);
+	EXPECT_THROW(vertexPoints({ Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 0, 0) }), std::invalid_argument);
+}
+
 TEST(PlaneContactVertices, VertexEdgeAndFaceLandings)
 {
 	const std::vector<Vec3> v { Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0.5, 0.5, 1) };

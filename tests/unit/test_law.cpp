@@ -142,6 +142,28 @@ TEST(InterfaceState, WorkFailureAndStoredEnergy)
 	EXPECT_EQ(failureMode(Work { 0, 0 }, InterfaceParameters { 1, 1, 0, 1 }), Failure::Normal); // G_f = 0 fails at once
 }
 
+TEST(InterfaceState, PerPointFailureUsesThePointsOwnWork)
+{
+	// the interface's mean work is below G_f, the most-open point's own work is not: per-point failure
+	// breaks that point first, the whole-interface test does not yet
+	const InterfaceParameters  p { 2.0, 3.0, 1.0, 10.0 };
+	std::vector<CohesivePoint> pts(3);
+	for (auto& q : pts) q.area = 1;
+	pts[0].opening = 0.6; // C_n Δ_n = 1.2 >= 1
+	pts[1].opening = 0.2;
+	pts[2].slip    = Vec2(3.0, 4.0); // C_t |Δ_t| = 15 >= 10
+	EXPECT_EQ(failureMode(interfaceWork(pts, p), p), Failure::None);
+	EXPECT_DOUBLE_EQ(pointWork(pts[0], p).Gn, 1.2);
+	EXPECT_EQ(failureMode(pointWork(pts[0], p), p), Failure::Normal);
+	EXPECT_EQ(failureMode(pointWork(pts[1], p), p), Failure::None);
+	EXPECT_DOUBLE_EQ(pointWork(pts[2], p).Gt, 15.0);
+	EXPECT_EQ(failureMode(pointWork(pts[2], p), p), Failure::Tangential);
+	// a uniform opening: each point's work is the interface's, both tests agree
+	for (auto& q : pts) q = CohesivePoint { 1.0, 0.5, Vec2::Zero() };
+	EXPECT_EQ(failureMode(interfaceWork(pts, p), p), Failure::Normal);
+	for (const auto& q : pts) EXPECT_EQ(failureMode(pointWork(q, p), p), Failure::Normal);
+}
+
 TEST(ContactShift, GapAndRestitution)
 {
 	const Vec3 s = contactShift(0.2, Vec3(-3, 1, 0), 0.5, 0.0, 0.1);

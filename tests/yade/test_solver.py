@@ -67,6 +67,8 @@ class OnThePlane(unittest.TestCase):
         self.assertAlmostEqual(distance, v0 ** 2 / (2 * mu * G), delta=v0 * O.dt)  # exact but for the last step
         budget = bcm.scene.energy_budget(0.5 * self.block.state.mass * v0 ** 2)
         self.assertAlmostEqual(budget["friction"] / (0.5 * self.block.state.mass * v0 ** 2), 1.0, delta=1e-6)
+        self.assertEqual(budget["frictionCells"], 0.0)  # all of it on the plane
+        self.assertEqual(budget["friction"], budget["frictionPlane"])
         self.assertLess(budget["closure_error"], 1e-9)
 
     def test_drop_without_restitution_does_not_bounce(self):
@@ -108,15 +110,15 @@ class OnThePlane(unittest.TestCase):
 class TwoBondedCells(unittest.TestCase):
     a = 1e-3
 
-    def build(self, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0, law="reversible"):
+    def build(self, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0, law="reversible", failure="interface", **engine_options):
         O.reset()
-        self.mat = bcm.BondedCellMat(density=1000, Cn=Cn, Ct=Ct, Gfn=Gfn, Gft=Gft, law=law)
+        self.mat = bcm.BondedCellMat(density=1000, Cn=Cn, Ct=Ct, Gfn=Gfn, Gft=Gft, law=law, failure=failure)
         p = bcm.build_cells([cube(self.a), cube(self.a, (self.a, 0, 0))], material=self.mat)
         self.fixed, self.free = [O.bodies[i] for i in p.cell_ids]
         self.fixed.dynamic = False
         self.s = p.interfaces[0].area
         self.I = O.interactions[self.fixed.id, self.free.id]
-        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-13)
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-13, **engine_options)
         O.dt = 1e-8
         O.trackEnergy = True
 
@@ -212,6 +214,72 @@ class TwoBondedCells(unittest.TestCase):
         with self.assertRaises(ValueError) as ctx:
             bcm.BondedCellMat(law="elastic")
         self.assertIn("BondedCellMat.law", str(ctx.exception))
+
+    def test_vertex_placement_puts_a_point_at_each_corner_with_equal_shares(self):
+        self.build(point_placement="vertices")
+        O.step()
+        g = self.I.geom
+        self.assertEqual(len(g.points1), 4)
+        for w in g.weights:
+            self.assertAlmostEqual(w / (self.s / 4), 1.0, delta=1e-12)
+        for p in g.points1:  # the corners of the shared face x = a
+            self.assertAlmostEqual(p[0], self.a, delta=1e-15)
+            self.assertTrue(all(min(abs(c), abs(c - self.a)) < 1e-15 for c in (p[1], p[2])))
+        # a uniform pull still fails the interface when C_n Δ_n reaches G_fn
+        self.run_to_failure((1, 0, 0), self.mat.Cn, self.mat.Gfn, lambda p: p.openings)
+
+    def test_invalid_point_placement_and_failure_are_rejected_by_name(self):
+        with self.assertRaises(ValueError) as ctx:
+            bcm.scene.engines(point_placement="corners")
+        self.assertIn("point_placement", str(ctx.exception))
+        with self.assertRaises(ValueError) as ctx:
+            bcm.BondedCellMat(failure="cell")
+        self.assertIn("BondedCellMat.failure", str(ctx.exception))
+
+    def test_uniform_pull_fails_all_points_in_the_same_step_with_per_point_failure(self):
+        steps = {}
+        for failure in ("interface", "point"):
+            self.build(failure=failure)
+            self.assertEqual(self.I.phys.pointFailure, failure == "point")
+            steps[failure] = self.run_to_failure((1, 0, 0), self.mat.Cn, self.mat.Gfn, lambda p: p.openings)
+            self.assertEqual(list(self.I.phys.failedPoints), [1, 1, 1])
+            self.assertEqual(solver().nFailedPoints, 3 if failure == "point" else 0)
+            self.assertAlmostEqual(solver().failedArea / self.s, 1.0, delta=1e-12)
+            self.assertLess(bcm.scene.energy_budget(0.0)["closure_error"], 1e-9)
+        self.assertEqual(steps["interface"], steps["point"])
+
+    def test_hinge_opening_fails_its_most_open_point_first(self):
+        self.build(failure="point")
+        # pull at the interface's top edge: the interface opens like a hinge, most at its top
+        F = 1.2 * self.mat.Cn * self.s
+        f = Vector3(F, 0, 0)
+        O.forces.setPermF(self.free.id, f)
+        O.forces.setPermT(self.free.id, (Vector3(self.a, 0.5 * self.a, self.a) - self.free.state.pos).cross(f))
+        before = None
+        for k in range(20000):
+            O.step()
+            if solver().nFailedPoints:
+                break
+            before = list(self.I.phys.openings)
+        failed = [k for k, f in enumerate(self.I.phys.failedPoints) if f]
+        self.assertTrue(failed, "no point failed")
+        self.assertEqual(failed, [max(range(len(before)), key=lambda k: before[k])])
+        self.assertFalse(self.I.phys.failed)  # its siblings still hold
+        self.assertGreater(len(self.I.phys.openings), len(failed))
+        self.assertEqual(self.I.phys.state, 1)
+        self.assertAlmostEqual(solver().failedArea / (self.s / 3), 1.0, delta=1e-12)
+        self.assertAlmostEqual(solver().paperFractureEnergy / (self.mat.Gfn * self.s / 3), 1.0, delta=1e-12)
+        # the whole interface goes later, point by point, and the budget closes all along
+        for k in range(20000):
+            O.step()
+            if self.I.phys.failed:
+                break
+        self.assertTrue(self.I.phys.failed)
+        self.assertEqual(solver().nFailedPoints, 3)
+        self.assertAlmostEqual(solver().failedArea / self.s, 1.0, delta=1e-12)
+        budget = bcm.scene.energy_budget(0.0)
+        self.assertAlmostEqual(budget["fracture"], self.I.phys.fractureEnergy, delta=1e-12 * budget["fracture"])
+        self.assertLess(budget["closure_error"], 1e-9)
 
     def test_zero_fracture_energy_fails_at_once(self):
         self.build(Gfn=0.0)
