@@ -12,8 +12,10 @@ screening     G_f = 1, v = 4, 5.5, 7.5, 10 m/s, numerics within a few % of tight
               and, one at a time from the default: δt x0.1, x0.3, x3; W_k⁺ at the quiet end instead of the
               fixed instant; NLGS stopping as LMGC90 does (tol 1e-4 checked every 50 sweeps); θ = 1;
               μ_plane = 0.
-confirmation  the default physics with default numerics to the quiet end, G_f = 0.5, 1, 2 at matched
-              ω (v ∝ √G_f), 5 seeds: the collapse across G_f.
+confirmation  the default physics with default numerics (tol 1e-4, <= 3000 sweeps), G_f = 0.5, 1, 2 at
+              matched ω (v ∝ √G_f), 5 seeds, stopped at the same instant as the screening's runs (D_w and η
+              are final there; e_k² is that instant's, see the screening's "quiet end" variant): the
+              collapse across G_f.
 
 Runs go to OUT/<stage>.jsonl as they finish, seed after seed (so that an interrupted study has every
 variant at the first seeds): the same command resumes. OUT/<stage>.md gets one table per surface
@@ -83,7 +85,8 @@ def confirmation_plan(seeds):
         for Gf in CONFIRMATION_GF:
             for v1 in CONFIRMATION_VELOCITIES:
                 v = round(v1 * math.sqrt(Gf), 4)
-                plan.append((("default, G_f=%g" % Gf, v, seed), ["--velocity", repr(v), "--seed", str(seed), "--Gf", repr(Gf)]))
+                plan.append((("default, G_f=%g" % Gf, v, seed), ["--velocity", repr(v), "--seed", str(seed), "--Gf", repr(Gf),
+                                                                 "--end-time", repr(end_time(v))]))
     return plan
 
 
@@ -130,6 +133,19 @@ def energy_split(row, runs_by_variant):
     target = row["omega_star_D"] or PAPER_OMEGA_STAR
     v = min(per_v, key=lambda v: abs(math.log(np.mean([r["omega"] for r in per_v[v]]) / target)))
     return v, {k: float(np.mean([r[k] / r["W_k_minus"] for r in per_v[v]])) for k, _ in SPLIT}
+
+
+def collapse_across_fracture_energies(runs):
+    """[(mean ω, [D_w spread of each seed])] over the ω levels reached with more than one G_f."""
+    groups = collections.defaultdict(dict)
+    for r in runs:
+        groups[(r["seed"], round(math.log(r["omega"]), 3))][r["Gfn"]] = r
+    levels = collections.defaultdict(list)
+    for (seed, level), by_gf in groups.items():
+        if len(by_gf) > 1:
+            D = [r["D_w"] for r in by_gf.values()]
+            levels[level].append((float(np.mean([r["omega"] for r in by_gf.values()])), max(D) - min(D)))
+    return [(float(np.mean([o for o, _ in g])), [d for _, d in g]) for _, g in sorted(levels.items())]
 
 
 def figure(path, rows, key, form, title, surface):
@@ -193,6 +209,12 @@ def write_report(out, stage, runs, expected):
             cells.append("%.3f / %.3f / %.3f" % (np.mean([r["D_w"] for r in g]), np.mean([r["eta"] for r in g]),
                                                  np.mean([r["e_k2"] for r in g])) if g else "–")
         lines.append("| %s | %s |" % (row["variant"], " | ".join(cells)))
+    collapse = collapse_across_fracture_energies(runs)
+    if collapse:
+        lines += ["", "## Collapse across G_f: D_w at equal ω (same seed, v ∝ √G_f)", "",
+                  "| ω (interfaces) | groups | mean spread of D_w (max − min over G_f) | largest spread |", "|---|---|---|---|"]
+        for omega, spreads in collapse:
+            lines.append("| %.3g | %d | %.3f | %.3f |" % (omega, len(spreads), np.mean(spreads), max(spreads)))
     with open(os.path.join(out, stage + ".md"), "w") as f:
         f.write("\n".join(lines) + "\n")
 
