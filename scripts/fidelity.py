@@ -11,7 +11,7 @@ screening     G_f = 1, v = 4, 5.5, 7.5, 10 m/s, numerics within a few % of tight
               the failure's granularity (interface, point) and the points' placement (ellipse, vertices),
               and, one at a time from the default: δt x0.1, x0.3, x3; W_k⁺ at the quiet end instead of the
               fixed instant; NLGS stopping as LMGC90 does (tol 1e-4 checked every 50 sweeps); θ = 1;
-              μ_plane = 0.
+              μ_plane = 0; μ between cells 0.2 (the low end of the paper's range) and 0.
 confirmation  the default physics with default numerics (tol 1e-4, <= 3000 sweeps), G_f = 0.5, 1, 2 at
               matched ω (v ∝ √G_f), 5 seeds, stopped at the same instant as the screening's runs (D_w and η
               are final there; e_k² is that instant's, see the screening's "quiet end" variant): the
@@ -46,6 +46,8 @@ FACTORIAL = [("%s/%s/%s" % (law, failure, points), ["--law", law, "--failure", f
 #: one at a time from the default physics (cheapest first: a seed's block then fills in that order)
 ONE_AT_A_TIME = [
     ("mu_plane=0", ["--mu-plane", "0"]),
+    ("mu=0.2", ["--mu", "0.2"]),
+    ("mu=0", ["--mu", "0"]),
     ("theta=1", ["--theta", "1"]),
     ("dt x3", ["--dt", repr(3 * DEFAULT_DT)]),
     ("lmgc90 stopping", ["--tol", "1e-4", "--check-every", "50", "--max-sweeps", "3000"]),
@@ -125,6 +127,26 @@ def summarise(runs, surface):
     return rows
 
 
+def paired_with(reference, runs, surface):
+    """Each variant against `reference` on the same (velocity, seed) pairs, which cancels the seeds'
+    scatter: [(variant, pairs, ω* of the variant, ω* of the reference on the same pairs, mean D_w ratio,
+    mean e_k² ratio)]."""
+    base = {(r["velocity"], r["seed"]): in_surface_convention(r, surface) for r in runs if r["fidelity_variant"] == reference}
+    by_variant = collections.OrderedDict()
+    for r in runs:
+        if r["fidelity_variant"] != reference and (r["velocity"], r["seed"]) in base:
+            by_variant.setdefault(r["fidelity_variant"], []).append(in_surface_convention(r, surface))
+    out = []
+    for name, rs in by_variant.items():
+        refs = [base[(r["velocity"], r["seed"])] for r in rs]
+        w, _ = fits.fit_omega_star([r["omega"] for r in rs], [r["D_w"] for r in rs], fits.damage_form)
+        w0, _ = fits.fit_omega_star([r["omega"] for r in refs], [r["D_w"] for r in refs], fits.damage_form)
+        ratio = [r["D_w"] / b["D_w"] for r, b in zip(rs, refs) if b["D_w"] > 0]
+        ek = [r["e_k2"] / b["e_k2"] for r, b in zip(rs, refs) if b["e_k2"] > 0]
+        out.append((name, len(rs), w, w0, float(np.mean(ratio)) if ratio else None, float(np.mean(ek)) if ek else None))
+    return out
+
+
 def energy_split(row, runs_by_variant):
     """Mean fractions of W_k⁻ at the velocity whose mean ω is nearest the variant's ω* (interfaces)."""
     per_v = collections.defaultdict(list)
@@ -192,6 +214,16 @@ def write_report(out, stage, runs, expected):
             figure(os.path.join(out, name), rows, key, form, "%s against ω, %s" % (title, surface), surface)
             lines.append("![%s](%s)" % (name, name))
         lines.append("")
+    reference = runs[0]["fidelity_variant"]
+    lines += ["## Each variant against %s on the same velocities and seeds (interfaces)" % reference, "",
+              "Seeds scatter D_w far more than most variants move it; pairing each run with the reference run of "
+              "the same velocity and seed cancels that scatter.", "",
+              "| variant | pairs | ω* (D_w fit) | ω* of the reference, same pairs | ratio | mean D_w / reference | mean e_k² / reference |",
+              "|---|---|---|---|---|---|---|"]
+    for name, n, w, w0, d, e in paired_with(reference, runs, "interfaces"):
+        lines.append("| %s | %d | %s | %s | %s | %s | %s |" % (name, n, _fmt(w), _fmt(w0), _fmt(w / w0 if w and w0 else None),
+                                                            _fmt(d), _fmt(e)))
+    lines.append("")
     rows = summarise(runs, "interfaces")
     lines += ["## Where the impact energy goes (fractions of W_k⁻, at the velocity nearest ω*, interfaces)", "",
               "| variant | v [m/s] | " + " | ".join(label for _, label in SPLIT) + " |",

@@ -57,7 +57,7 @@ public:
 		,
 		/* ctor */ createIndex();
 		,
-		/* py */ .add_property("state", &BondedInterfacePhys::state, "0: intact (closed, stuck), 1: at threshold (open, slipping, or some of its points failed), 2: failed.")
+		/* py */ .add_property("state", &BondedInterfacePhys::state, "0: intact (no point opened or slipped), 1: yielded (some point has Δ ≠ 0 — in the plastic reading Δ is permanent, so such a point may now stick inside its caps: :yref:`MoreauJeanSolver.nAtThreshold` counts the points at their caps in the last step — or some point failed), 2: failed.")
 	);
 	// clang-format on
 	REGISTER_CLASS_INDEX(BondedInterfacePhys, CellContactPhys);

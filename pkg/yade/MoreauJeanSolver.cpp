@@ -233,7 +233,9 @@ void MoreauJeanSolver::action()
 			p.ra    = geom->points1[k] - bodyState(a).pos;
 			p.rb    = geom->points2[k] - bodyState(b).pos;
 			p.frame = frame;
-			p.law   = bonded ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
+			// a failed point of a still intact interface (per-point failure) is a contact like any other
+			const bool cohesive = bonded && !bonded->failedPoints[k];
+			p.law               = cohesive ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
 			bcm::solver::computeDelassus(dofs, p);
 			if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
 			const Vec3 uf = bcm::solver::localVelocity(dofs, p);
@@ -241,9 +243,8 @@ void MoreauJeanSolver::action()
 			const Vec3 um = frame.transpose() * ((steps[b].v0 + steps[b].w0.cross(p.rb)) - (steps[a].v0 + steps[a].w0.cross(p.ra)));
 			auto       it = previous.find(geom->keys[k]);
 			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
-			if (bonded && !bonded->failedPoints[k]) {
+			if (cohesive) {
 				const bcm::law::CohesivePoint q = cohesivePoint(*geom, *bonded, k);
-				p.law        = bcm::solver::Law::Cohesive;
 				p.tensionCap = bonded->Cn * q.area * h;
 				p.shearCap   = bonded->Ct * q.area * h;
 				p.mu         = 0;
@@ -254,8 +255,7 @@ void MoreauJeanSolver::action()
 				// a point whose gap cannot close within this step needs no unknown
 				const Real reach = h * (uf.norm() + um.norm()) * 2;
 				if (gap > reach) continue;
-				p.law        = bcm::solver::Law::SignoriniCoulomb;
-				p.mu         = phys->mu; // a failed point of a still intact interface (per-point failure) included
+				p.mu         = phys->mu;
 				p.tensionCap = p.shearCap = 0;
 				p.shift      = bcm::law::contactShift(gap, um, phys->en, phys->et, h);
 				// a tensile warm start (interface just failed) is outside the cone

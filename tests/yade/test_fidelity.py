@@ -41,10 +41,10 @@ class Plan(unittest.TestCase):
         f = load_fidelity()
         plan = f.screening_plan([1, 2])
         variants = [name for name, _ in f.FACTORIAL + f.ONE_AT_A_TIME]
-        self.assertEqual(len(variants), 15)
-        self.assertEqual(len(plan), 15 * 4 * 2)
+        self.assertEqual(len(variants), 17)
+        self.assertEqual(len(plan), 17 * 4 * 2)
         self.assertEqual(len({tag for tag, _ in plan}), len(plan))
-        self.assertEqual({tag[2] for tag, _ in plan[:60]}, {1})  # the first seed's block is complete first
+        self.assertEqual({tag[2] for tag, _ in plan[:68]}, {1})  # the first seed's block is complete first
         default = dict((tag, o) for tag, o in plan)[("reversible/interface/ellipse", 4.0, 1)]
         self.assertEqual(default[default.index("--end-time") + 1], repr(90e-6))  # max(60 µs, 360 µs / v)
         quiet = dict((tag, o) for tag, o in plan)[("quiet end", 10.0, 2)]
