@@ -77,8 +77,10 @@ def write_summary(campaign, out, plan, seeds, failures, backend_text):
         fits = [f for m in made.values() if isinstance(m, dict) for f in m["fitted"]]
         lines += ["## Fits of the paper's forms in ω (all runs of the D_w(ω), η(ω) figure)", ""]
         if fits:
-            lines += ["| quantity | ω* ± standard error | runs |", "|---|---:|---:|"]
-            lines += ["| %s | %s | %d |" % (f["quantity"], _fmt(f["omega_star"], f["standard_error"]), f["runs"]) for f in fits]
+            # the surface counted from both cells of each interface halves ω, so ω* too (docs/paper_comparison.md)
+            lines += ["| quantity | ω* ± standard error | ω* with faces counted | runs |", "|---|---:|---:|---:|"]
+            lines += ["| %s | %s | %s | %d |" % (f["quantity"], _fmt(f["omega_star"], f["standard_error"]),
+                                               _fmt(0.5 * f["omega_star"], 0.5 * f["standard_error"]), f["runs"]) for f in fits]
         else:
             lines += ["No fit: fewer than two values of ω at the base point."]
         lines += ["", "## Peak efficiency η", ""] + _peak_eta(made.get("Dw_eta_vs_omega"), fits)
@@ -106,7 +108,8 @@ def _peak_eta(figure, fits):
     eta_fit = [f for f in fits if f["quantity"] == "eta"]
     if eta_fit:
         w = eta_fit[0]["omega_star"]
-        text += ["The fitted form peaks at η = 1/(2ω*) = %s, at ω = ω* = %s." % (_fmt(0.5 / w), _fmt(w))]
+        text += ["The fitted form peaks at η = 1/(2ω*) = %s, at ω = ω* = %s (faces counted: η = %s at ω = %s; the paper: "
+                 "0.276 at 1.81)." % (_fmt(0.5 / w), _fmt(w), _fmt(1 / w), _fmt(0.5 * w))]
     return text
 
 
