@@ -147,6 +147,21 @@ def paired_with(reference, runs, surface):
     return out
 
 
+def paired_lines(reference, runs):
+    """The report's table of each variant paired with `reference` (see paired_with)."""
+    lines = []
+    lines += ["## Each variant against %s on the same velocities and seeds (interfaces)" % reference, "",
+              "Seeds scatter D_w far more than most variants move it; pairing each run with the reference run of "
+              "the same velocity and seed cancels that scatter.", "",
+              "| variant | pairs | ω* (D_w fit) | ω* of the reference, same pairs | ratio | mean D_w / reference | mean e_k² / reference |",
+              "|---|---|---|---|---|---|---|"]
+    for name, n, w, w0, d, e in paired_with(reference, runs, "interfaces"):
+        lines.append("| %s | %d | %s | %s | %s | %s | %s |" % (name, n, _fmt(w), _fmt(w0), _fmt(w / w0 if w and w0 else None),
+                                                            _fmt(d), _fmt(e)))
+    lines.append("")
+    return lines
+
+
 def energy_split(row, runs_by_variant):
     """Mean fractions of W_k⁻ at the velocity whose mean ω is nearest the variant's ω* (interfaces)."""
     per_v = collections.defaultdict(list)
@@ -158,15 +173,17 @@ def energy_split(row, runs_by_variant):
 
 
 def collapse_across_fracture_energies(runs):
-    """[(mean ω, [D_w spread of each seed])] over the ω levels reached with more than one G_f."""
+    """[(mean ω, [D_w spread of each seed])] over the ω levels reached with more than one G_f.  Runs of
+    one seed share ω when v/√G_f is the same (the particle, so its mass and s^T, is the seed's)."""
     groups = collections.defaultdict(dict)
     for r in runs:
-        groups[(r["seed"], round(math.log(r["omega"]), 3))][r["Gfn"]] = r
+        groups[(r["seed"], round(r["velocity"] / math.sqrt(r["Gfn"]), 2))][r["Gfn"]] = r
     levels = collections.defaultdict(list)
-    for (seed, level), by_gf in groups.items():
+    for (_, level), by_gf in groups.items():
         if len(by_gf) > 1:
             D = [r["D_w"] for r in by_gf.values()]
             levels[level].append((float(np.mean([r["omega"] for r in by_gf.values()])), max(D) - min(D)))
+    # one level per v/√G_f, over the seeds (their ω differ a little: each seed's particle is its own)
     return [(float(np.mean([o for o, _ in g])), [d for _, d in g]) for _, g in sorted(levels.items())]
 
 
@@ -215,15 +232,8 @@ def write_report(out, stage, runs, expected):
             lines.append("![%s](%s)" % (name, name))
         lines.append("")
     reference = runs[0]["fidelity_variant"]
-    lines += ["## Each variant against %s on the same velocities and seeds (interfaces)" % reference, "",
-              "Seeds scatter D_w far more than most variants move it; pairing each run with the reference run of "
-              "the same velocity and seed cancels that scatter.", "",
-              "| variant | pairs | ω* (D_w fit) | ω* of the reference, same pairs | ratio | mean D_w / reference | mean e_k² / reference |",
-              "|---|---|---|---|---|---|---|"]
-    for name, n, w, w0, d, e in paired_with(reference, runs, "interfaces"):
-        lines.append("| %s | %d | %s | %s | %s | %s | %s |" % (name, n, _fmt(w), _fmt(w0), _fmt(w / w0 if w and w0 else None),
-                                                            _fmt(d), _fmt(e)))
-    lines.append("")
+    if stage == "screening":  # the confirmation's variants differ in G_f: equal velocities are not equal ω
+        lines += paired_lines(reference, runs)
     rows = summarise(runs, "interfaces")
     lines += ["## Where the impact energy goes (fractions of W_k⁻, at the velocity nearest ω*, interfaces)", "",
               "| variant | v [m/s] | " + " | ".join(label for _, label in SPLIT) + " |",
@@ -244,7 +254,7 @@ def write_report(out, stage, runs, expected):
     collapse = collapse_across_fracture_energies(runs)
     if collapse:
         lines += ["", "## Collapse across G_f: D_w at equal ω (same seed, v ∝ √G_f)", "",
-                  "| ω (interfaces) | groups | mean spread of D_w (max − min over G_f) | largest spread |", "|---|---|---|---|"]
+                  "| mean ω (interfaces) | seeds | mean spread of D_w (max − min over G_f) | largest spread |", "|---|---|---|---|"]
         for omega, spreads in collapse:
             lines.append("| %.3g | %d | %.3f | %.3f |" % (omega, len(spreads), np.mean(spreads), max(spreads)))
     with open(os.path.join(out, stage + ".md"), "w") as f:

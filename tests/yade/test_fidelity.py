@@ -88,10 +88,10 @@ class Report(unittest.TestCase):
         for Gf, shift in ((0.5, 0.0), (1.0, 0.02), (2.0, 0.05)):
             for seed in (0, 1):
                 r = synthetic_run("default, G_f=%g" % Gf, 6.0 * math.sqrt(Gf), seed, 3.0)
-                r.update(Gfn=Gf, omega=6.0 ** 2 / 8, D_w=0.3 + shift)
+                r.update(Gfn=Gf, omega=6.0 ** 2 / 8 * (1 + 0.01 * seed), D_w=0.3 + shift)  # each seed its own ω
                 runs.append(r)
         (omega, spreads), = f.collapse_across_fracture_energies(runs)
-        self.assertAlmostEqual(omega, 4.5)
+        self.assertAlmostEqual(omega, 4.5 * 1.005)
         self.assertEqual(len(spreads), 2)
         for d in spreads:
             self.assertAlmostEqual(d, 0.05)
