@@ -149,8 +149,7 @@ def paired_with(reference, runs, surface):
 
 def paired_lines(reference, runs):
     """The report's table of each variant paired with `reference` (see paired_with)."""
-    lines = []
-    lines += ["## Each variant against %s on the same velocities and seeds (interfaces)" % reference, "",
+    lines = ["## Each variant against %s on the same velocities and seeds (interfaces)" % reference, "",
               "Seeds scatter D_w far more than most variants move it; pairing each run with the reference run of "
               "the same velocity and seed cancels that scatter.", "",
               "| variant | pairs | ω* (D_w fit) | ω* of the reference, same pairs | ratio | mean D_w / reference | mean e_k² / reference |",
@@ -162,11 +161,10 @@ def paired_lines(reference, runs):
     return lines
 
 
-def energy_split(row, runs_by_variant):
-    """Mean fractions of W_k⁻ at the velocity whose mean ω is nearest the variant's ω* (interfaces)."""
-    per_v = collections.defaultdict(list)
-    for r in runs_by_variant:
-        per_v[r["velocity"]].append(r)
+def energy_split(row):
+    """Mean fractions of W_k⁻ at the velocity whose mean ω is nearest the variant's ω* (a row of
+    summarise in the interface convention)."""
+    per_v = row["per_velocity"]
     target = row["omega_star_D"] or PAPER_OMEGA_STAR
     v = min(per_v, key=lambda v: abs(math.log(np.mean([r["omega"] for r in per_v[v]]) / target)))
     return v, {k: float(np.mean([r[k] / r["W_k_minus"] for r in per_v[v]])) for k, _ in SPLIT}
@@ -212,11 +210,8 @@ def write_report(out, stage, runs, expected):
     lines = ["# Fidelity study: %s" % stage, "",
              "Written by `scripts/fidelity.py --stage %s` from %d of its %d runs (%s.jsonl). ω* fitted by least "
              "squares on the paper's forms; the paper: ω* = 1.81, peak η = 1/(2ω*) ≈ 0.276." % (stage, len(runs), expected, stage), ""]
-    by_variant = collections.defaultdict(list)
-    for r in runs:
-        by_variant[r["fidelity_variant"]].append(r)
-    for surface in SURFACE_CONVENTIONS:
-        rows = summarise(runs, surface)
+    rows_of = {surface: summarise(runs, surface) for surface in SURFACE_CONVENTIONS}
+    for surface, rows in rows_of.items():
         lines += ["## Surface counted as %s" % surface, "",
                   "| variant | runs (seeds) | ω* from D_w | ω* from η | peak η (fit) | max η | mean e_k² | mean χ | D_w spread between seeds | wall s/run |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
@@ -234,12 +229,12 @@ def write_report(out, stage, runs, expected):
     reference = runs[0]["fidelity_variant"]
     if stage == "screening":  # the confirmation's variants differ in G_f: equal velocities are not equal ω
         lines += paired_lines(reference, runs)
-    rows = summarise(runs, "interfaces")
+    rows = rows_of["interfaces"]
     lines += ["## Where the impact energy goes (fractions of W_k⁻, at the velocity nearest ω*, interfaces)", "",
               "| variant | v [m/s] | " + " | ".join(label for _, label in SPLIT) + " |",
               "|---|---|" + "---|" * len(SPLIT)]
     for row in rows:
-        v, split = energy_split(row, by_variant[row["variant"]])
+        v, split = energy_split(row)
         lines.append("| %s | %g | %s |" % (row["variant"], v, " | ".join("%.3f" % split[k] for k, _ in SPLIT)))
     lines += ["", "## Per velocity (interfaces): mean D_w, η, e_k² over the seeds", "",
               "| variant | " + " | ".join("v = %g" % v for v in sorted({r["velocity"] for r in runs})) + " |",

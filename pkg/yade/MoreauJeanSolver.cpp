@@ -244,9 +244,10 @@ void MoreauJeanSolver::action()
 			auto       it = previous.find(geom->keys[k]);
 			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
 			if (cohesive) {
-				const bcm::law::CohesivePoint q = cohesivePoint(*geom, *bonded, k);
-				p.tensionCap = bonded->Cn * q.area * h;
-				p.shearCap   = bonded->Ct * q.area * h;
+				const bcm::law::CohesivePoint       q   = cohesivePoint(*geom, *bonded, k);
+				const bcm::law::InterfaceParameters par = parametersOf(*bonded);
+				p.tensionCap = bcm::law::tensionCap(par, q, h);
+				p.shearCap   = bcm::law::shearCap(par, q, h);
 				p.mu         = 0;
 				p.shift      = bcm::law::cohesiveShift(q, h, readingOf(*bonded));
 			} else {

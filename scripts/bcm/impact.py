@@ -149,7 +149,7 @@ def landing_orientation(s):
 def _exchanged():
     """Energy contacts have taken from the motion so far, sliding friction excepted [J]."""
     e = O.energy
-    return sum(e[k] for k in ("collisionPlane", "collisionCells", "fracture", "interfaceStored", "plastic") if k in e.keys())
+    return sum(e[k] for k in scene.ENERGY_SUMS["collision"] + ("fracture", "interfaceStored", "plastic") if k in e.keys())
 
 
 class _Progress:
