@@ -111,7 +111,15 @@ add_library(bcm_core STATIC
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
-target_link_libraries(bcm_core PUBLIC ${GMP_LIBRARY} ${MPFR_LIBRARY})
+# OpenMP: YADE is built with it (-fopenmp in its flags); the coloured NLGS sweeps use it
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+target_link_libraries(bcm_core PUBLIC ${GMP_LIBRARY} ${MPFR_LIBRARY} OpenMP::OpenMP_CXX)
+# The local solves and sweeps are small fixed-size Eigen products: at YADE's -O2 they stay out-of-line
+# calls (and bind to libyade.so's copies through the PLT).  -O3 inlines them; hidden inline copies bind
+# locally.  Same arithmetic, measured in docs/benchmarks.md.
+set_source_files_properties(pkg/law/LocalSolvers.cpp pkg/law/InterfaceLaw.cpp pkg/solver/ContactProblem.cpp
+                            pkg/solver/Nlgs.cpp pkg/solver/ProximalNewton.cpp
+                            PROPERTIES COMPILE_OPTIONS "-O3;-fvisibility-inlines-hidden")
 
 # ---------------------------------------------------------------- the YADE plug-in
 find_library(YADE_CORE_LIBRARY yade PATHS "${YADE_LIB_DIR}" NO_DEFAULT_PATH)

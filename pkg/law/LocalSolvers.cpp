@@ -39,14 +39,16 @@ namespace law {
 		// then converges monotonically too.
 		const double lower  = std::max(0., d.norm() / radius - s.maxCoeff());
 		double       lambda = hint && *hint > lower ? *hint : lower;
-		for (int it = 0; it < 100; ++it) {
-			const double a = e[0] / (s[0] + lambda), b = e[1] / (s[1] + lambda);
-			const double norm = std::sqrt(a * a + b * b);
-			const double phi  = 1 / norm - 1 / radius;
-			const double dphi = (a * a / (s[0] + lambda) + b * b / (s[1] + lambda)) / (norm * norm * norm);
-			const double step = phi / dphi;
-			lambda            = std::max(lower, lambda - step);
-			if (std::abs(step) <= 1e-15 * (lambda + s.maxCoeff())) break;
+		const double inverseRadius = 1 / radius, largest = s.maxCoeff();
+		for (int it = 0; it < 100; ++it) { // four divisions per iteration: this loop is the sweeps' hot spot
+			const double q0 = 1 / (s[0] + lambda), q1 = 1 / (s[1] + lambda);
+			const double a = e[0] * q0, b = e[1] * q1;
+			const double inverseNorm = 1 / std::sqrt(a * a + b * b);
+			const double phi         = inverseNorm - inverseRadius;
+			const double dphi        = (a * a * q0 + b * b * q1) * inverseNorm * inverseNorm * inverseNorm;
+			const double step        = phi / dphi;
+			lambda                   = std::max(lower, lambda - step);
+			if (std::abs(step) <= 1e-15 * (lambda + largest)) break;
 		}
 		if (hint) *hint = lambda;
 		Vec2 x = -S.vectors * Vec2(e[0] / (s[0] + lambda), e[1] / (s[1] + lambda));
