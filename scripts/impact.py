@@ -52,7 +52,12 @@ add("--max-iterations", type=int, default=D.max_iterations, help="Newton iterati
 add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal step, in units of each point's compliance (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
 add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")
+add("--warm-start-order", type=int, default=D.warm_start_order, choices=(1, 2),
+    help="warm start from the last step's impulses (1) or extrapolated from the last two steps (2) (default %(default)s)")
 add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "random"), help="NLGS sweep order (default %(default)s)")
+add("--domains", type=int, default=D.domains,
+    help="NLGS: bodies split into this many slabs swept side by side (results depend on it, not on threads) (default %(default)s)")
+add("--threads", type=int, default=D.threads, help="threads solving the domains; 0: yade -jN (default %(default)s)")
 add("--relaxation", type=float, default=D.relaxation, help="NLGS relaxation, in (0, 2) (default %(default)s)")
 add("--anderson", type=int, default=D.anderson, help="Anderson acceleration depth, 0: plain NLGS (default %(default)s)")
 add("--check-every", type=int, default=D.check_every,
@@ -96,7 +101,7 @@ settings = ImpactSettings(
     law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
     en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
-    warm_start=args.warm_start, sweep_order=args.sweep_order, relaxation=args.relaxation, anderson=args.anderson,
+    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, relaxation=args.relaxation, anderson=args.anderson,
     check_every=args.check_every,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)

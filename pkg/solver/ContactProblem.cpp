@@ -29,10 +29,14 @@ namespace solver {
 	{
 		const Vec3 P = p.frame * dr;
 		BodyDofs & A = bodies[p.a], &B = bodies[p.b];
-		A.v -= A.invMass.cwiseProduct(P);
-		A.w -= A.invInertia * p.ra.cross(P);
-		B.v += B.invMass.cwiseProduct(P);
-		B.w += B.invInertia * p.rb.cross(P);
+		if (!A.fixed) {
+			A.v -= A.invMass.cwiseProduct(P);
+			A.w -= A.invInertia * p.ra.cross(P);
+		}
+		if (!B.fixed) {
+			B.v += B.invMass.cwiseProduct(P);
+			B.w += B.invInertia * p.rb.cross(P);
+		}
 	}
 
 	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points)

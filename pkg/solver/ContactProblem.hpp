@@ -20,15 +20,18 @@ namespace solver {
 		return m;
 	}
 
-	struct BodyDofs {
+	// Cache-line aligned: bodies of different domains, updated by different threads, never share a line.
+	struct alignas(64) BodyDofs {
 		Vec3 v, w;          // velocity and angular velocity (world), updated by the solve
 		Vec3 invMass;       // per world axis; 0 for a blocked or non-dynamic axis
 		Mat3 invInertia;    // world frame, restricted to the free rotation axes; 0 if non-dynamic
+		bool fixed = false; // invMass and invInertia both 0 (set by the caller): never written to, so that
+		                    // points of different domains, solved on different threads, may share it (a plane)
 	};
 
 	enum class Law { Cohesive, SignoriniCoulomb };
 
-	struct Point {
+	struct alignas(64) Point {
 		int  a, b;          // body indices (into the BodyDofs array); the impulse acts on b, its opposite on a
 		Vec3 ra, rb;        // lever arms: point on a minus a's centre, point on b minus b's centre (world)
 		Mat3 frame;         // columns: normal (from a to b), tangent 1, tangent 2
@@ -51,6 +54,7 @@ namespace solver {
 		int    outer     = 0;     // Newton: proximal (outer) iterations
 		int    factorizations = 0; // Newton: sparse Cholesky factorizations
 		long   linearIterations = 0; // Newton: preconditioned CG iterations
+		int    joiningPoints = 0; // NLGS in domains: points joining two domains
 	};
 
 	// Relative velocity of b with respect to a at the point, in the point's frame.

@@ -8,22 +8,82 @@ namespace bcm {
 namespace solver {
 
 	namespace {
+		// The local solve of one point and its impulse update; returns the point's term of the convergence measure.
+		double updatePoint(std::vector<BodyDofs>& bodies, Point& p, const Settings& settings, double& size)
+		{
+			const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
+			const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, p.diskMultipliers)
+			                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
+			const Vec3 dr = settings.relaxation * (local - p.r);
+			applyImpulse(bodies, p, dr);
+			p.r += dr;
+			if (settings.measure == Measure::Impulse) {
+				size = p.r.squaredNorm();
+				return dr.squaredNorm();
+			}
+			size = 0;
+			return (p.W * dr).squaredNorm();
+		}
+
+		// The forward order split by domain: points inside domain d (in `order`'s order) form part d, the
+		// points joining two domains (or touching no moving body of one) the last part.
+		std::vector<std::vector<size_t>> splitByDomain(const std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings)
+		{
+			std::vector<std::vector<size_t>> parts(size_t(settings.domains) + 1);
+			auto domainOf = [&](int body) { return size_t(body) < settings.bodyDomain.size() ? settings.bodyDomain[size_t(body)] : -1; };
+			for (size_t k : order) {
+				const int a = domainOf(points[k].a), b = domainOf(points[k].b);
+				const int d = a < 0 ? b : (b < 0 || b == a ? a : -1);
+				parts[d >= 0 && d < settings.domains ? size_t(d) : parts.size() - 1].push_back(k);
+			}
+			return parts;
+		}
+
+		// One sweep over the parts: the domains' parts side by side on threads, then the joining points.  Each
+		// part's sums of the measure are added in part order, so that they do not depend on the threads.
+		std::pair<double, double> domainSweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<std::vector<size_t>>& parts, const Settings& settings)
+		{
+			std::vector<std::pair<double, double>> sums(parts.size(), { 0., 0. });
+			auto sweepPart = [&](size_t d) {
+				double change = 0, size = 0; // locals: sums[] side by side would share a cache line between threads
+				for (size_t k : parts[d]) {
+					double s = 0;
+					change += updatePoint(bodies, points[k], settings, s);
+					size += s;
+				}
+				sums[d] = { change, size };
+			};
+			const long inside = long(parts.size()) - 1;
+#pragma omp parallel for num_threads(std::max(1, std::min(settings.threads, int(inside)))) schedule(static, 1) if (settings.threads > 1 && inside > 1)
+			for (long d = 0; d < inside; ++d) sweepPart(size_t(d));
+			sweepPart(parts.size() - 1);
+			double change = 0, size = 0;
+			for (const auto& [c, s] : sums) {
+				change += c;
+				size += s;
+			}
+			return { change, size };
+		}
+
+		// V = V_free + M⁻¹ H r part by part (bodies hold V_free): the domains side by side, then the joining
+		// points, so that each body adds its impulses in an order that does not depend on the threads.
+		void applyByParts(std::vector<BodyDofs>& bodies, const std::vector<Point>& points, const std::vector<std::vector<size_t>>& parts, const Settings& settings)
+		{
+			const long inside = long(parts.size()) - 1;
+#pragma omp parallel for num_threads(std::max(1, std::min(settings.threads, int(inside)))) schedule(static, 1) if (settings.threads > 1 && inside > 1)
+			for (long d = 0; d < inside; ++d)
+				for (size_t k : parts[size_t(d)]) applyImpulse(bodies, points[k], points[k].r);
+			for (size_t k : parts.back()) applyImpulse(bodies, points[k], points[k].r);
+		}
+
 		// One Gauss–Seidel sweep; returns the sweep's convergence measure (numerator, denominator).
 		std::pair<double, double> sweepOnce(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, bool backward, const Settings& settings)
 		{
 			double change = 0, size = 0;
 			for (size_t k = 0; k < order.size(); ++k) {
-				Point&     p = points[order[backward ? order.size() - 1 - k : k]];
-				const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
-				const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, p.diskMultipliers)
-				                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
-				const Vec3 dr = settings.relaxation * (local - p.r);
-				applyImpulse(bodies, p, dr);
-				p.r += dr;
-				if (settings.measure == Measure::Impulse) {
-					change += dr.squaredNorm();
-					size += p.r.squaredNorm();
-				} else change += (p.W * dr).squaredNorm();
+				double s = 0;
+				change += updatePoint(bodies, points[order[backward ? order.size() - 1 - k : k]], settings, s);
+				size += s;
 			}
 			return { change, size };
 		}
@@ -102,11 +162,14 @@ namespace solver {
 		Anderson        anderson(size_t(std::max(0, settings.andersonDepth)));
 		Eigen::VectorXd x, g, nxt;
 		double          lastResidual = 1e300;
+		const bool      split        = settings.order == SweepOrder::Forward && settings.domains > 1 && !settings.bodyDomain.empty();
+		const auto      parts        = split ? splitByDomain(points, order, settings) : std::vector<std::vector<size_t>>();
+		rep.joiningPoints            = split ? int(parts.back().size()) : 0;
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
 			if (settings.andersonDepth > 0) gather(points, x);
-			auto [change, size] = sweepOnce(bodies, points, order, backward, settings);
+			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, points, order, backward, settings);
 			if (settings.measure == Measure::Velocity) size = velocity;
 			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
@@ -123,10 +186,10 @@ namespace solver {
 				gather(points, g);
 				anderson.next(x, g, nxt);
 				bodies                    = free;
-				for (size_t k = 0; k < points.size(); ++k) {
-					points[k].r = nxt.segment<3>(3 * k);
-					applyImpulse(bodies, points[k], points[k].r);
-				}
+				for (size_t k = 0; k < points.size(); ++k) points[k].r = nxt.segment<3>(3 * k);
+				if (split) applyByParts(bodies, points, parts, settings);
+				else
+					for (const Point& p : points) applyImpulse(bodies, p, p.r);
 			}
 		}
 		return rep;

@@ -29,6 +29,12 @@ namespace solver {
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		int        checkEvery    = 1;   // the convergence test after every checkEvery-th sweep only (LMGC90: 50)
+		// Forward sweeps in domains: bodyDomain[id] in [0, domains) for every moving body (empty: one domain).
+		// A sweep solves the points inside each domain, the domains side by side on up to `threads` threads
+		// (they share no moving body), then the points joining domains; the result does not depend on threads.
+		std::vector<int> bodyDomain;
+		int              domains = 1;
+		int              threads = 1;
 	};
 
 	// Applies the points' current impulses (warm start) and iterates to convergence.

@@ -17,6 +17,7 @@ public:
 		((Real, et, 0, , "Tangential restitution coefficient [-]."))
 		((std::vector<Vector3r>, impulses, , Attr::readonly, "Last step's impulse of each point, in its frame (normal, tangent, normal×tangent) [N·s]."))
 		((std::vector<int>, impulseKeys, , Attr::readonly, "Point keys of :yref:`impulses<CellContactPhys.impulses>` (see :yref:`CellContactGeom.keys`)."))
+		((std::vector<Vector3r>, olderImpulses, , Attr::readonly, "The impulses of the step before :yref:`impulses<CellContactPhys.impulses>`, same keys (for MoreauJeanSolver.warmStartOrder = 2; empty when the keys changed)."))
 		,
 		/* ctor */ createIndex();
 	);

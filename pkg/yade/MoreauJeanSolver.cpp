@@ -17,6 +17,9 @@
 #include <map>
 #include <numeric>
 #include <stdexcept>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace yade {
 
@@ -49,9 +52,12 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		newtonRho   = lastValid.newtonRho;
 		maxIterations = lastValid.maxIterations;
 		checkEvery    = lastValid.checkEvery;
+		warmStartOrder = lastValid.warmStartOrder;
+		domains        = lastValid.domains;
+		threads        = lastValid.threads;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads };
 }
 
 void MoreauJeanSolver::validate() const
@@ -63,11 +69,14 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.relaxation", relaxation, Range { 0, 2, true, true }, "relaxation");
 	bcm::requireInRange("MoreauJeanSolver.maxIterations", maxIterations, Range { 1, 1e9, false, false }, "largest number of Newton iterations");
 	bcm::requireInRange("MoreauJeanSolver.newtonRho", newtonRho, Range { 0, 1e12, true, false }, "proximal step");
+	bcm::requireInRange("MoreauJeanSolver.warmStartOrder", warmStartOrder, Range { 1, 2, false, false }, "order of the warm start");
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	if (solver != "newton" && solver != "nlgs")
 		throw std::invalid_argument("MoreauJeanSolver.solver = '" + solver + "' is invalid: must be 'newton' or 'nlgs'");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
 		throw std::invalid_argument("MoreauJeanSolver.sweepOrder = '" + sweepOrder + "' is invalid: must be 'forward', 'alternating' or 'random'");
+	bcm::requireInRange("MoreauJeanSolver.domains", domains, Range { 1, 1024, false, false }, "number of domains of the forward sweeps");
+	bcm::requireInRange("MoreauJeanSolver.threads", threads, Range { 0, 1024, false, false }, "threads solving the domains (0: OpenMP's setting, yade -jN)");
 	if (convergence != "velocity" && convergence != "impulse")
 		throw std::invalid_argument("MoreauJeanSolver.convergence = '" + convergence + "' is invalid: must be 'velocity' or 'impulse'");
 	if (sweepFrom != "gravity" && sweepFrom != "stored")
@@ -76,6 +85,15 @@ void MoreauJeanSolver::validate() const
 
 namespace {
 	using bcm::law::Mat3;
+
+	int availableThreads()
+	{
+#ifdef _OPENMP
+		return omp_get_max_threads();
+#else
+		return 1;
+#endif
+	}
 	using bcm::law::Vec3;
 
 	// Per-body data of one step.
@@ -172,6 +190,7 @@ void MoreauJeanSolver::action()
 		if (!s.dynamic) {
 			s.vFree = st.vel;
 			s.wFree = st.angVel;
+			d.fixed = true;
 			continue;
 		}
 		const Mat3 R = st.ori.toRotationMatrix();
@@ -181,6 +200,7 @@ void MoreauJeanSolver::action()
 			if (!(st.blockedDOFs & State::axisDOF(k, false))) d.invMass[k] = 1 / st.mass;
 		s.rotationBlocked = (st.blockedDOFs & State::DOF_RXRYRZ) != 0;
 		d.invInertia      = restrictedInverse(s.inertia, st.blockedDOFs);
+		d.fixed           = d.invMass.squaredNorm() == 0 && d.invInertia.squaredNorm() == 0;
 		const Vector3r f  = scene->forces.getForce(b->id), t = scene->forces.getTorque(b->id);
 		const Vector3r gravityImpulse = h * d.invMass.cwiseProduct(st.mass * gravity);
 		const Vector3r forceImpulse   = h * d.invMass.cwiseProduct(f);
@@ -222,9 +242,12 @@ void MoreauJeanSolver::action()
 			bonded->failedPoints.assign(geom->points1.size(), 0);
 			bonded->pointWork.assign(geom->points1.size(), 0);
 		}
-		std::map<int, Vector3r> previous;
+		std::map<int, Vector3r> previous, older;
 		if (warmStart)
-			for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) previous[phys->impulseKeys[k]] = phys->impulses[k];
+			for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) {
+				previous[phys->impulseKeys[k]] = phys->impulses[k];
+				if (bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size()) older[phys->impulseKeys[k]] = phys->olderImpulses[k];
+			}
 		const Mat3 frame = frameOf(*geom);
 		for (size_t k = 0; k < geom->points1.size(); ++k) {
 			Point p;
@@ -250,6 +273,11 @@ void MoreauJeanSolver::action()
 				p.shearCap   = bcm::law::shearCap(par, q, h);
 				p.mu         = 0;
 				p.shift      = bcm::law::cohesiveShift(q, h, readingOf(*bonded));
+				// intact points only: a contact's impulse rises and falls within a collision, and past the peak the
+				// extrapolation would start NLGS far above the solution; an intact point's stays within its caps
+				auto was = older.find(geom->keys[k]);
+				if (it != previous.end() && was != older.end())
+					p.r = bcm::solver::projectOnCaps(Vec3(2 * it->second - was->second), bcm::solver::capsOf(p, 0));
 			} else {
 				const Real gap = geom->gap(k);
 				if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);
@@ -289,10 +317,34 @@ void MoreauJeanSolver::action()
 	set.order      = sweepOrder == "forward" ? bcm::solver::SweepOrder::Forward
 	                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
 	set.seed       = unsigned(scene->iter);
+	const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
+	if (domains > 1) {
+		// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
+		std::vector<Real> weight(nb, 0);
+		for (const Point& p : points) {
+			weight[p.a] += 0.5;
+			weight[p.b] += 0.5;
+		}
+		std::vector<std::pair<Real, Body::id_t>> moving;
+		Real                                     total = 0;
+		for (const auto& b : *scene->bodies)
+			if (b && !dofs[b->id].fixed && weight[b->id] > 0) {
+				moving.push_back({ b->state->pos.dot(up), b->id });
+				total += weight[b->id];
+			}
+		std::sort(moving.begin(), moving.end());
+		set.bodyDomain.assign(nb, -1);
+		Real below = 0;
+		for (const auto& [height, id] : moving) {
+			set.bodyDomain[id] = std::min(domains - 1, int(domains * (below + 0.5 * weight[id]) / total));
+			below += weight[id];
+		}
+		set.domains = domains;
+		set.threads = threads > 0 ? threads : availableThreads();
+	}
 	if (sweepFrom != "stored") {
 		// sweep from the supports upwards: the load path then carries information through the cluster
 		// in the first sweeps instead of one cell per sweep
-		Vector3r up = sweepFrom == "gravity" && gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
 		std::vector<Real> height(points.size());
 		for (size_t k = 0; k < points.size(); ++k) height[k] = (bodyState(points[k].a).pos + points[k].ra).dot(up);
 		set.baseOrder.resize(points.size());
@@ -338,11 +390,22 @@ void MoreauJeanSolver::action()
 	totalUpdates += rep.updates + fallback.updates;
 	if (!converged) ++unconvergedSteps;
 	nPoints = int(points.size());
+	joiningPoints = fallback.joiningPoints;
 
 	// ---------------------------------------------------------------- laws' state, energy split
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
 	nFailedLastStep                         = 0;
 	for (Group& g : groups) {
+		std::vector<Vector3r> older;
+		std::map<int, Vector3r> was;
+		for (size_t k = 0; k < g.phys->impulses.size() && k < g.phys->impulseKeys.size(); ++k) was[g.phys->impulseKeys[k]] = g.phys->impulses[k];
+		bool sameKeys = true;
+		for (size_t k = 0; k < g.count; ++k) {
+			auto it = was.find(g.keys[k]);
+			if (it == was.end()) { sameKeys = false; break; }
+			older.push_back(it->second);
+		}
+		g.phys->olderImpulses = sameKeys ? older : std::vector<Vector3r>();
 		g.phys->impulses.clear();
 		g.phys->impulseKeys.clear();
 		for (size_t k = 0; k < g.count; ++k) {

@@ -34,9 +34,9 @@ private:
 		Real        relaxation;
 		std::string sweepOrder, convergence, sweepFrom, solver;
 		Real        newtonRho;
-		int         maxIterations, checkEvery;
+		int         maxIterations, checkEvery, warmStartOrder, domains, threads;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 
 public:
@@ -76,7 +76,11 @@ public:
 		((int, maxSweeps, 1000, Attr::triggerPostLoad, "Largest number of NLGS sweeps per step, >= 1."))
 		((int, checkEvery, 1, Attr::triggerPostLoad, "NLGS: test convergence every checkEvery sweeps only (LMGC90 checks every 50), >= 1; 1: after every sweep."))
 		((bool, warmStart, true, , "Start each point's impulse from its value at the previous step (same interaction and key)."))
+		((int, warmStartOrder, 1, Attr::triggerPostLoad, "1: warm start from the last step's impulse; 2: points of intact interfaces start from the linear extrapolation of their last two steps' impulses (2r⁻ - r⁻⁻), projected on their caps, contacts from their last impulse (a contact's impulse rises and falls within a collision: extrapolated past its peak it would start far above the solution). Measured over seeds 0-2 of the default impact: 23 % more sweeps in total than 1 (fewer in quiet steps, many more where fragments keep colliding), so 1 is the default."))
 		((std::string, sweepOrder, "forward", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward' (default; measured fastest), 'alternating' (forward then backward) or 'random' (reshuffled every sweep, reproducibly)."))
+		((int, domains, 1, Attr::triggerPostLoad, "'forward' sweeps: moving bodies split into this many slabs of equal counts along -gravity; a sweep solves the points inside each slab, the slabs side by side on :yref:`threads<MoreauJeanSolver.threads>` threads, then the points joining slabs. The results depend on domains, not on threads; 1: one sequential sweep, >= 1."))
+		((int, threads, 0, Attr::triggerPostLoad, "Threads solving the :yref:`domains<MoreauJeanSolver.domains>` side by side; 0: OpenMP's setting (yade -jN), >= 0."))
+		((int, joiningPoints, 0, Attr::readonly, "Points joining two domains in the last step (solved after the domains, on one thread)."))
 		((std::string, sweepFrom, "gravity", Attr::triggerPostLoad, "Base order of the points in a forward sweep: 'gravity' (from the lowest point up, along -gravity; +z without gravity) or 'stored' (interaction order)."))
 		((int, andersonDepth, 6, , "> 0: Anderson acceleration of the NLGS sweep map, combining the last andersonDepth sweeps so as to minimise the combined change (restarted whenever the residual grows; the last iterate is always a plain sweep's, so impulses stay admissible); 0: plain NLGS. Measured on a 100-cell particle: resting 282 -> 5 sweeps per step, 6 m/s impact 595 -> 326."))
 		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))

@@ -34,8 +34,9 @@ class ImpactSettings:
     BondedCellMat.failure); interface_points ('ellipse' or 'vertices': where an interface's points go,
     Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
-    velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start,
-    sweep_order ('forward', 'alternating', 'random'), relaxation (0 < ω < 2), anderson (depth, 0: plain
+    velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
+    sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
+    it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
@@ -69,7 +70,10 @@ class ImpactSettings:
     newton_rho: float = 1e4
     max_sweeps: int = 3000
     warm_start: bool = True
+    warm_start_order: int = 1
     sweep_order: str = "forward"
+    domains: int = 1
+    threads: int = 0
     relaxation: float = 1.0
     anderson: int = 6
     check_every: int = 1
@@ -110,8 +114,11 @@ class ImpactSettings:
         c.points_per_interface = checks.integer("points_per_interface", c.points_per_interface, 3)
         if not isinstance(c.warm_start, bool):
             raise TypeError("warm_start = %r: expected True or False" % (c.warm_start,))
+        c.warm_start_order = checks.integer("warm_start_order", c.warm_start_order, 1, 2)
         if c.sweep_order not in ("forward", "alternating", "random"):
             raise ValueError("sweep_order = %r is invalid: must be 'forward', 'alternating' or 'random'" % (c.sweep_order,))
+        c.domains = checks.integer("domains", c.domains, 1, 1024)
+        c.threads = checks.integer("threads", c.threads, 0, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
         c.check_every = checks.integer("check_every", c.check_every, 1)
@@ -183,7 +190,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     O.engines = scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, max_sweeps=s.max_sweeps,
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
-                              warmStart=s.warm_start, sweepOrder=s.sweep_order, relaxation=s.relaxation,
+                              warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
                               andersonDepth=s.anderson, checkEvery=s.check_every, theta=s.theta)
     O.dt = s.dt
     O.trackEnergy = True

@@ -4,8 +4,8 @@ import math
 
 #: the inputs that define a reference run (the rest of a line is its outputs)
 REFERENCE_INPUTS = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "law", "failure",
-                    "interface_points", "mu", "mu_plane", "en", "et", "dt", "theta", "tol", "max_sweeps", "warm_start",
-                    "sweep_order", "relaxation", "anderson", "check_every",
+                    "interface_points", "mu", "mu_plane", "en", "et", "dt", "theta", "tol", "max_sweeps", "warm_start", "warm_start_order",
+                    "sweep_order", "domains", "relaxation", "anderson", "check_every",
                     "points_per_interface", "quiet", "window", "max_time", "shape")
 #: outputs compared, relative tolerance for reals; integers must match exactly
 COMPARED = ("W_k_plus", "W_f", "W_fracture_stored", "W_friction", "W_collision", "D_w", "eta", "e_k2", "N_failed", "N_f",

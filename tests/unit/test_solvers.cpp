@@ -29,6 +29,7 @@ BodyDofs ground()
 	b.w.setZero();
 	b.invMass.setZero();
 	b.invInertia.setZero();
+	b.fixed = true;
 	return b;
 }
 
@@ -271,4 +272,32 @@ TEST(Solvers, NewtonKeepsBlockedAxes)
 	EXPECT_DOUBLE_EQ(s.bodies[b].v[0], 1.0);
 	EXPECT_NEAR(s.bodies[b].v[2], 0, 1e-12);
 	EXPECT_EQ(s.bodies[b].w, Vec3::Zero());
+}
+
+TEST(Solvers, DomainsGiveBitIdenticalResultsOnOneAndTwoThreads)
+{
+	// the corner landing with weak caps (points open and slip): the block split at x = 1.5 into two domains
+	Scene plain = clusterOnGround(1.0, 0.05, true), one = plain, two = plain;
+	Settings set = tightNlgs();
+	set.tolerance     = 1e-10;
+	set.andersonDepth = 6;
+	const Report rp   = solve(plain.bodies, plain.points, set);
+	set.domains       = 2;
+	set.bodyDomain.assign(plain.bodies.size(), -1);
+	for (size_t k = 1; k < plain.bodies.size(); ++k) set.bodyDomain[k] = plain.centres[k][0] < 1.5 ? 0 : 1;
+	set.threads     = 1;
+	const Report r1 = solve(one.bodies, one.points, set);
+	set.threads     = 2;
+	const Report r2 = solve(two.bodies, two.points, set);
+	EXPECT_TRUE(rp.converged && r1.converged && r2.converged);
+	EXPECT_EQ(r1.joiningPoints, 4 * 2 * 4); // the faces between x = 1 and x = 2: 4 × 2 cells, 4 points each
+	EXPECT_EQ(r1.sweeps, r2.sweeps);
+	for (size_t k = 0; k < plain.bodies.size(); ++k) {
+		for (int i = 0; i < 3; ++i) {
+			EXPECT_EQ(one.bodies[k].v[i], two.bodies[k].v[i]) << "body " << k; // bit for bit
+			EXPECT_EQ(one.bodies[k].w[i], two.bodies[k].w[i]) << "body " << k;
+		}
+		EXPECT_LT((one.bodies[k].v - plain.bodies[k].v).norm(), 1e-7) << "body " << k; // the same solution as one sweep
+	}
+	for (size_t k = 0; k < plain.points.size(); ++k) EXPECT_EQ(one.points[k].r, two.points[k].r) << "point " << k;
 }

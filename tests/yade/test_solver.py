@@ -368,6 +368,50 @@ class ImpactOfAParticle(unittest.TestCase):
         self.assertEqual(budget["fracture"], budget2["fracture"])
 
 
+class WarmStartAndDomains(unittest.TestCase):
+    def drop(self, material=None, cells=30, steps=30, tolerance=1e-8, **solver_options):
+        O.reset()
+        p = bcm.build_particle(n_cells=cells, seed=2, orientation="random", material=material)
+        bcm.scene.place_above_plane(p, gap=1e-6, velocity=(0, 0, -5.0))
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=tolerance, max_sweeps=20000, **solver_options)
+        O.dt = 2e-7
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        sweeps = 0
+        for _ in range(steps):
+            O.step()
+            sweeps += solver().sweeps
+        state = [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) for i in p.cell_ids]
+        return state, sweeps, bcm.scene.energy_budget(KE0)
+
+    def test_extrapolated_warm_start_reaches_the_same_solution(self):
+        # interfaces that open and slip at their caps but cannot fail (G_f large): no failure makes the runs
+        # diverge, so both warm starts must give the same motion to the solver's tolerance
+        # (12 cells, 20 steps): the extrapolated start must not leave more error than the plain one, against
+        # a run at a tolerance 1000 times tighter
+        tough = lambda: bcm.BondedCellMat(Gfn=1e3, Gft=1e3)
+        run = lambda order, tol: self.drop(material=tough(), cells=12, steps=20, tolerance=tol, warmStartOrder=order)
+        reference, _, _ = run(1, 1e-10)
+        self.assertGreater(solver().nAtThreshold, 0)
+        plain, _, _ = run(1, 1e-7)
+        extrapolated, _, budget = run(2, 1e-7)
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+        error = lambda state: max(abs(a - b) for x, y in zip(state, reference) for a, b in zip(x[3:], y[3:]))
+        self.assertLess(error(extrapolated), 10 * error(plain) + 1e-9, (error(extrapolated), error(plain)))
+        # the older impulses follow the points: an interaction's list has its points' count
+        for i in O.interactions:
+            if i.isReal and i.phys.olderImpulses:
+                self.assertEqual(len(i.phys.olderImpulses), len(i.phys.impulses))
+
+    def test_domains_results_do_not_depend_on_threads(self):
+        one, _, budget = self.drop(domains=2, threads=1)
+        self.assertGreater(solver().joiningPoints, 0)
+        two, _, _ = self.drop(domains=2, threads=2)
+        self.assertEqual(one, two)
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+
+
 class NewtonSolver(unittest.TestCase):
     """solver='newton' on the closed-form cases, and against NLGS on a bonded particle."""
 
@@ -445,6 +489,12 @@ class SolverSettings(unittest.TestCase):
         s = bcm.MoreauJeanSolver()
         for name, value, text in (("theta", 0.0, "(0, 1]"), ("theta", 1.5, "(0, 1]"), ("tolerance", -1e-6, "(0, inf)"),
                                   ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)")):
+            with self.assertRaises(ValueError) as ctx:
+                setattr(s, name, value)
+            self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
+            self.assertIn(text, str(ctx.exception))
+        for name, value, text in (("warmStartOrder", 3, "[1, 2]"), ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"),
+                                  ("threads", -1, "[0,")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
