@@ -159,6 +159,19 @@ namespace {
 	bcm::law::InterfaceParameters parametersOf(const BondedInterfacePhys& phys) { return { phys.Cn, phys.Ct, phys.Gfn, phys.Gft }; }
 
 	bcm::law::Reading readingOf(const BondedInterfacePhys& phys) { return phys.plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible; }
+
+	// The stored impulses of the points with these keys, in their order; empty if one of them has none.
+	std::vector<Vector3r> impulsesFor(const CellContactPhys& phys, const std::vector<int>& keys)
+	{
+		std::vector<Vector3r> out;
+		for (int key : keys) {
+			size_t k = 0;
+			while (k < phys.impulseKeys.size() && phys.impulseKeys[k] != key) ++k;
+			if (k >= phys.impulses.size()) return {};
+			out.push_back(phys.impulses[k]);
+		}
+		return out;
+	}
 }
 
 void MoreauJeanSolver::action()
@@ -396,16 +409,9 @@ void MoreauJeanSolver::action()
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
 	nFailedLastStep                         = 0;
 	for (Group& g : groups) {
-		std::vector<Vector3r> older;
-		std::map<int, Vector3r> was;
-		for (size_t k = 0; k < g.phys->impulses.size() && k < g.phys->impulseKeys.size(); ++k) was[g.phys->impulseKeys[k]] = g.phys->impulses[k];
-		bool sameKeys = true;
-		for (size_t k = 0; k < g.count; ++k) {
-			auto it = was.find(g.keys[k]);
-			if (it == was.end()) { sameKeys = false; break; }
-			older.push_back(it->second);
-		}
-		g.phys->olderImpulses = sameKeys ? older : std::vector<Vector3r>();
+		// the impulses being replaced, in the new points' order, for the next step's extrapolated warm start
+		if (warmStartOrder == 2 && g.bonded) g.phys->olderImpulses = impulsesFor(*g.phys, g.keys);
+		else g.phys->olderImpulses.clear();
 		g.phys->impulses.clear();
 		g.phys->impulseKeys.clear();
 		for (size_t k = 0; k < g.count; ++k) {
