@@ -111,7 +111,7 @@ add_library(bcm_core STATIC
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
-# OpenMP: YADE is built with it (-fopenmp in its flags); the coloured NLGS sweeps use it
+# OpenMP: YADE is built with it (-fopenmp in its flags); NLGS sweeps in domains use it
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 target_link_libraries(bcm_core PUBLIC ${GMP_LIBRARY} ${MPFR_LIBRARY} OpenMP::OpenMP_CXX)
 # The local solves and sweeps are small fixed-size Eigen products: at YADE's -O2 they stay out-of-line

@@ -1,7 +1,7 @@
 """Benchmark of the main job: the default impact in several configurations of the solver (the defaults
 against the extrapolated warm start, domains and threads, or Newton), in the same run; where the time goes.
 
-    scripts/yade-bcm -n -x scripts/bench_impact.py [--configs new old newton] [--repeats 3] [--range]
+    scripts/yade-bcm -n -x scripts/bench_impact.py [--configs new extrapolated domains2 threads2 newton] [--repeats 3] [--range]
                                                    [impact settings as key=value, e.g. cells=200]
 
 For each configuration: the median wall time over the repeats, steps, iterations (Newton) or sweeps (NLGS) per

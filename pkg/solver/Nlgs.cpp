@@ -39,12 +39,22 @@ namespace solver {
 			return parts;
 		}
 
-		// One sweep over the parts: the domains' parts side by side on threads, then the joining points.  Each
-		// part's sums of the measure are added in part order, so that they do not depend on the threads.
+		// work(d) for every part d: the domains' parts side by side on up to settings.threads threads (they share
+		// no moving body), then the joining points' part.
+		template <class Work> void forEachPart(const std::vector<std::vector<size_t>>& parts, const Settings& settings, Work work)
+		{
+			const long inside = long(parts.size()) - 1;
+#pragma omp parallel for num_threads(std::max(1, std::min(settings.threads, int(inside)))) schedule(static, 1) if (settings.threads > 1 && inside > 1)
+			for (long d = 0; d < inside; ++d) work(size_t(d));
+			work(parts.size() - 1);
+		}
+
+		// One sweep over the parts.  Each part's sums of the measure are added in part order, so that they do not
+		// depend on the threads.
 		std::pair<double, double> domainSweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<std::vector<size_t>>& parts, const Settings& settings)
 		{
 			std::vector<std::pair<double, double>> sums(parts.size(), { 0., 0. });
-			auto sweepPart = [&](size_t d) {
+			forEachPart(parts, settings, [&](size_t d) {
 				double change = 0, size = 0; // locals: sums[] side by side would share a cache line between threads
 				for (size_t k : parts[d]) {
 					double s = 0;
@@ -52,11 +62,7 @@ namespace solver {
 					size += s;
 				}
 				sums[d] = { change, size };
-			};
-			const long inside = long(parts.size()) - 1;
-#pragma omp parallel for num_threads(std::max(1, std::min(settings.threads, int(inside)))) schedule(static, 1) if (settings.threads > 1 && inside > 1)
-			for (long d = 0; d < inside; ++d) sweepPart(size_t(d));
-			sweepPart(parts.size() - 1);
+			});
 			double change = 0, size = 0;
 			for (const auto& [c, s] : sums) {
 				change += c;
@@ -65,15 +71,13 @@ namespace solver {
 			return { change, size };
 		}
 
-		// V = V_free + M⁻¹ H r part by part (bodies hold V_free): the domains side by side, then the joining
-		// points, so that each body adds its impulses in an order that does not depend on the threads.
+		// V = V_free + M⁻¹ H r part by part (bodies hold V_free), so that each body adds its impulses in an
+		// order that does not depend on the threads.
 		void applyByParts(std::vector<BodyDofs>& bodies, const std::vector<Point>& points, const std::vector<std::vector<size_t>>& parts, const Settings& settings)
 		{
-			const long inside = long(parts.size()) - 1;
-#pragma omp parallel for num_threads(std::max(1, std::min(settings.threads, int(inside)))) schedule(static, 1) if (settings.threads > 1 && inside > 1)
-			for (long d = 0; d < inside; ++d)
-				for (size_t k : parts[size_t(d)]) applyImpulse(bodies, points[k], points[k].r);
-			for (size_t k : parts.back()) applyImpulse(bodies, points[k], points[k].r);
+			forEachPart(parts, settings, [&](size_t d) {
+				for (size_t k : parts[d]) applyImpulse(bodies, points[k], points[k].r);
+			});
 		}
 
 		// One Gauss–Seidel sweep; returns the sweep's convergence measure (numerator, denominator).

@@ -85,6 +85,7 @@ void MoreauJeanSolver::validate() const
 
 namespace {
 	using bcm::law::Mat3;
+	using bcm::law::Vec3;
 
 	int availableThreads()
 	{
@@ -94,7 +95,6 @@ namespace {
 		return 1;
 #endif
 	}
-	using bcm::law::Vec3;
 
 	// Per-body data of one step.
 	struct BodyStep {
@@ -256,10 +256,11 @@ void MoreauJeanSolver::action()
 			bonded->pointWork.assign(geom->points1.size(), 0);
 		}
 		std::map<int, Vector3r> previous, older;
+		const bool              extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
 		if (warmStart)
 			for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) {
 				previous[phys->impulseKeys[k]] = phys->impulses[k];
-				if (bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size()) older[phys->impulseKeys[k]] = phys->olderImpulses[k];
+				if (extrapolate) older[phys->impulseKeys[k]] = phys->olderImpulses[k];
 			}
 		const Mat3 frame = frameOf(*geom);
 		for (size_t k = 0; k < geom->points1.size(); ++k) {

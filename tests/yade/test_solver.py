@@ -378,24 +378,21 @@ class WarmStartAndDomains(unittest.TestCase):
         O.dt = 2e-7
         O.trackEnergy = True
         KE0 = bcm.scene.kinetic_energy()
-        sweeps = 0
         for _ in range(steps):
             O.step()
-            sweeps += solver().sweeps
         state = [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) for i in p.cell_ids]
-        return state, sweeps, bcm.scene.energy_budget(KE0)
+        return state, bcm.scene.energy_budget(KE0)
 
     def test_extrapolated_warm_start_reaches_the_same_solution(self):
-        # interfaces that open and slip at their caps but cannot fail (G_f large): no failure makes the runs
-        # diverge, so both warm starts must give the same motion to the solver's tolerance
-        # (12 cells, 20 steps): the extrapolated start must not leave more error than the plain one, against
-        # a run at a tolerance 1000 times tighter
+        # interfaces that open and slip at their caps but cannot fail (G_f large), so that no failure makes the
+        # runs diverge (12 cells, 20 steps): the extrapolated start must not leave more error than the plain
+        # one, against a run at a tolerance 1000 times tighter
         tough = lambda: bcm.BondedCellMat(Gfn=1e3, Gft=1e3)
         run = lambda order, tol: self.drop(material=tough(), cells=12, steps=20, tolerance=tol, warmStartOrder=order)
-        reference, _, _ = run(1, 1e-10)
+        reference, _ = run(1, 1e-10)
         self.assertGreater(solver().nAtThreshold, 0)
-        plain, _, _ = run(1, 1e-7)
-        extrapolated, _, budget = run(2, 1e-7)
+        plain, _ = run(1, 1e-7)
+        extrapolated, budget = run(2, 1e-7)
         self.assertLess(budget["closure_error"], 1e-9, budget)
         error = lambda state: max(abs(a - b) for x, y in zip(state, reference) for a, b in zip(x[3:], y[3:]))
         self.assertLess(error(extrapolated), 10 * error(plain) + 1e-9, (error(extrapolated), error(plain)))
@@ -405,9 +402,9 @@ class WarmStartAndDomains(unittest.TestCase):
                 self.assertEqual(len(i.phys.olderImpulses), len(i.phys.impulses))
 
     def test_domains_results_do_not_depend_on_threads(self):
-        one, _, budget = self.drop(domains=2, threads=1)
+        one, budget = self.drop(domains=2, threads=1)
         self.assertGreater(solver().joiningPoints, 0)
-        two, _, _ = self.drop(domains=2, threads=2)
+        two, _ = self.drop(domains=2, threads=2)
         self.assertEqual(one, two)
         self.assertLess(budget["closure_error"], 1e-9, budget)
 
@@ -488,13 +485,8 @@ class SolverSettings(unittest.TestCase):
     def test_invalid_settings_are_rejected_by_name(self):
         s = bcm.MoreauJeanSolver()
         for name, value, text in (("theta", 0.0, "(0, 1]"), ("theta", 1.5, "(0, 1]"), ("tolerance", -1e-6, "(0, inf)"),
-                                  ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)")):
-            with self.assertRaises(ValueError) as ctx:
-                setattr(s, name, value)
-            self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
-            self.assertIn(text, str(ctx.exception))
-        for name, value, text in (("warmStartOrder", 3, "[1, 2]"), ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"),
-                                  ("threads", -1, "[0,")):
+                                  ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)"), ("warmStartOrder", 3, "[1, 2]"),
+                                  ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
