@@ -2,8 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
-#include <set>
 
 namespace bcm {
 namespace geometry {
@@ -31,10 +29,12 @@ namespace geometry {
 
 		Faces facesOf(const ConvexShape& s)
 		{
-			Faces                            out;
-			std::vector<int>                 faceOfTriangle(s.triangles.size(), -1);
-			std::vector<Vec3>                rough;
-			std::vector<std::set<int>>       members;
+			// This runs for every pair of cells near contact, every step: sorted vectors instead of sets and maps,
+			// and each vertex's angle computed once instead of in every comparison (the same values, the same order).
+			Faces                         out;
+			std::vector<int>              faceOfTriangle(s.triangles.size(), -1);
+			std::vector<Vec3>             rough;
+			std::vector<std::vector<int>> members;
 			for (size_t t = 0; t < s.triangles.size(); ++t) {
 				const auto& tr = s.triangles[t];
 				const Vec3  n  = (s.vertices[tr[1]] - s.vertices[tr[0]]).cross(s.vertices[tr[2]] - s.vertices[tr[0]]).normalized();
@@ -47,34 +47,44 @@ namespace geometry {
 					members.emplace_back();
 				}
 				faceOfTriangle[t] = f;
-				for (int v : tr) members[f].insert(v);
+				members[f].insert(members[f].end(), tr.begin(), tr.end());
 			}
+			std::vector<double> angle(s.vertices.size());
 			for (size_t f = 0; f < rough.size(); ++f) {
-				std::vector<int> ids(members[f].begin(), members[f].end()); // ascending: canonical
-				Vec3             c = Vec3::Zero();
+				std::vector<int>& ids = members[f];
+				std::sort(ids.begin(), ids.end()); // ascending: canonical
+				ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+				Vec3 c = Vec3::Zero();
 				for (int v : ids) c += s.vertices[v];
 				c /= double(ids.size());
 				const Vec3 e1 = (s.vertices[ids[0]] - c).normalized(), e2 = rough[f].cross(e1);
 				// angles in [0, 2π) measured from the first vertex: a fan from ids[0] then spans the polygon
-				auto angle = [&](int v) {
-					const Vec3   d = s.vertices[v] - c;
+				for (size_t k = 1; k < ids.size(); ++k) {
+					const Vec3   d = s.vertices[ids[k]] - c;
 					const double t = std::atan2(d.dot(e2), d.dot(e1));
-					return t < 0 ? t + 2 * M_PI : t;
-				};
-				std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) { return angle(a) < angle(b); });
+					angle[ids[k]]  = t < 0 ? t + 2 * M_PI : t;
+				}
+				std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) { return angle[a] < angle[b]; });
 				Vec3 area = Vec3::Zero();
 				for (size_t k = 1; k + 1 < ids.size(); ++k) area += (s.vertices[ids[k]] - s.vertices[ids[0]]).cross(s.vertices[ids[k + 1]] - s.vertices[ids[0]]);
 				out.normals.push_back(area.norm() > 0 ? Vec3(area.normalized()) : rough[f]);
 				out.offsets.push_back(out.normals.back().dot(c));
 			}
-			std::map<std::pair<int, int>, std::vector<int>> sides;
+			// each triangle side with its face; a side between two triangles of one face is a diagonal
+			std::vector<std::array<int, 3>> sides;
+			sides.reserve(3 * s.triangles.size());
 			for (size_t t = 0; t < s.triangles.size(); ++t)
 				for (int k = 0; k < 3; ++k) {
 					const int a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
-					sides[{ std::min(a, b), std::max(a, b) }].push_back(faceOfTriangle[t]);
+					sides.push_back({ std::min(a, b), std::max(a, b), faceOfTriangle[t] });
 				}
-			for (const auto& e : sides)
-				if (e.second.size() != 2 || e.second[0] != e.second[1]) out.edges.push_back(e.first);
+			std::sort(sides.begin(), sides.end());
+			for (size_t i = 0; i < sides.size();) {
+				size_t j = i + 1;
+				while (j < sides.size() && sides[j][0] == sides[i][0] && sides[j][1] == sides[i][1]) ++j;
+				if (j - i != 2 || sides[i][2] != sides[i + 1][2]) out.edges.push_back({ sides[i][0], sides[i][1] });
+				i = j;
+			}
 			return out;
 		}
 
