@@ -108,6 +108,7 @@ add_library(bcm_core STATIC
   pkg/solver/ContactProblem.cpp
   pkg/solver/Nlgs.cpp
   pkg/solver/ProximalNewton.cpp
+  pkg/solver/RigidAggregate.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
@@ -132,6 +133,7 @@ add_library(yade_bcm SHARED
   pkg/yade/CellContactPhys.cpp
   pkg/yade/CellFunctors.cpp
   pkg/yade/MoreauJeanSolver.cpp
+  pkg/yade/RigidFragments.cpp
 )
 target_include_directories(yade_bcm PRIVATE ${YADE_INCLUDE_DIRS})
 target_link_libraries(yade_bcm PRIVATE bcm_core ${YADE_CORE_LIBRARY} Boost::python311 Python3::Python)
@@ -189,6 +191,7 @@ if(BCM_BUILD_TESTS)
     tests/unit/test_law.cpp
     tests/unit/test_contact_points.cpp
     tests/unit/test_solvers.cpp
+    tests/unit/test_rigid_aggregate.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)

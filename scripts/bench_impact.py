@@ -1,15 +1,17 @@
 """Benchmark of the main job: the default impact in several configurations of the solver (the defaults
 against the extrapolated warm start, domains and threads, or Newton), in the same run; where the time goes.
 
-    scripts/yade-bcm -n -x scripts/bench_impact.py [--configs new extrapolated domains2 threads2 newton] [--repeats 3] [--range]
-                                                   [impact settings as key=value, e.g. cells=200]
+    scripts/yade-bcm -n -x scripts/bench_impact.py [--configs new extrapolated domains2 threads2 newton rigid20us ...] [--repeats 3] [--range]
+                                                   [--seeds 0 1 2] [--velocities 6 10] [impact settings as key=value, e.g. cells=200]
 
 For each configuration: the median wall time over the repeats, steps, iterations (Newton) or sweeps (NLGS) per
 step, unconverged steps, the cost per point evaluation, the split between particle building, detection
 (collider + InteractionLoop), the solver engine and Python; then the ratio of wall times and the
 results side by side.  --range adds the slow end of the paper's range with the first configuration: 100 cells at
-1, 2 and 4 m/s, seeds 0-2 (one run each), with wall times and unconverged steps.  Timings are ratios and
-per-point costs on this machine, never pass/fail.
+1, 2 and 4 m/s, seeds 0-2 (one run each), with wall times and unconverged steps.  With --seeds and/or --velocities, instead: every configuration once on every
+(velocity, seed) case, a table of cost and results per case with each configuration's differences from the
+first one, and the totals (a speed-against-error comparison over cases).  Timings are ratios and per-point
+costs on this machine, never pass/fail.
 """
 import argparse
 import statistics
@@ -24,6 +26,9 @@ CONFIGS = {
     "domains2": ({"domains": 2, "threads": 1}, "the defaults with 2 domains, on 1 thread"),
     "threads2": ({"domains": 2, "threads": 2}, "the defaults with 2 domains, on 2 threads (the same results)"),
     "newton": ({"solver": "newton"}, "the defaults with the proximal Newton solver"),
+    "rigid10us": ({"rigid_after": 1e-5}, "fragments whose cells saw no failure for 10 us move as rigid bodies"),
+    "rigid20us": ({"rigid_after": 2e-5}, "the same after 20 us"),
+    "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
 }
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -32,6 +37,8 @@ parser.add_argument("--configs", nargs="+", default=["new", "extrapolated"], cho
                     + "; ".join("%s = %s" % (k, v[1]) for k, v in sorted(CONFIGS.items())))
 parser.add_argument("--repeats", type=int, default=3, help="runs of the same impact per configuration (default 3)")
 parser.add_argument("--range", action="store_true", help="also 1, 2, 4 m/s x seeds 0-2 with the first configuration")
+parser.add_argument("--seeds", type=int, nargs="+", help="cases: these seeds (with --velocities, or the default velocity)")
+parser.add_argument("--velocities", type=float, nargs="+", help="cases: these impact velocities [m/s] (with --seeds, or the default seed)")
 parser.add_argument("settings", nargs="*", help="ImpactSettings overrides, key=value")
 args = parser.parse_args(sys.argv[1:])
 if args.repeats < 1:
@@ -57,6 +64,36 @@ def median_run(config, repeats, **extra):
     return r
 
 
+def case_table():
+    """Every configuration once per case; differences from the first configuration on the same case."""
+    seeds = args.seeds or [overrides.get("seed", ImpactSettings().seed)]
+    velocities = args.velocities or [overrides.get("velocity", ImpactSettings().velocity)]
+    total = {c: [0.0, 0, 0] for c in args.configs}  # wall time, sweeps, unconverged steps
+    print("%5s %4s %-14s %8s %6s %9s %6s %7s %7s %7s %4s   %s" % ("v", "seed", "config", "wall s", "steps", "sweeps/st", "unconv",
+                                                            "D_w", "eta", "e_k2", "N_f", "against %s: D_w, eta, e_k2, N_f" % args.configs[0]))
+    for v in velocities:
+        for seed in seeds:
+            first = None
+            for config in args.configs:
+                r = run(ImpactSettings(**dict(CONFIGS[config][0], **dict(overrides, velocity=v, seed=seed))), progress=None)
+                first = first or r
+                total[config][0] += r["wall_time_s"]
+                total[config][1] += r["sweeps_total"]
+                total[config][2] += r["unconverged_steps"]
+                rel = lambda key: 100 * (r[key] / first[key] - 1) if first[key] else 0.0
+                print("%5g %4d %-14s %8.1f %6d %9.1f %6d %7.4f %7.4f %7.4f %4d   %+.2f %%, %+.2f %%, %+.2f %%, %+d"
+                      % (v, seed, config, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"], r["unconverged_steps"],
+                         r["D_w"], r["eta"], r["e_k2"], r["N_f"], rel("D_w"), rel("eta"), rel("e_k2"), r["N_f"] - first["N_f"]))
+                sys.stdout.flush()
+    base = total[args.configs[0]]
+    for config, (wall, sweeps, unconverged) in total.items():
+        print("total %-14s %8.1f s (%.2f of %s), %d sweeps (%.2f), %d unconverged steps"
+              % (config, wall, wall / base[0], args.configs[0], sweeps, sweeps / max(base[1], 1), unconverged))
+
+
+if args.seeds or args.velocities:
+    case_table()
+    sys.exit(0)
 results = {c: median_run(c, args.repeats) for c in args.configs}
 first = results[args.configs[0]]
 print("impact: v = %g m/s, %d cells, seed %d, dt = %.3g s, tol = %g (%s)"

@@ -13,13 +13,15 @@ from bcm.impact import ImpactSettings, TIMING_KEYS, run
 from bcmpost.regression import inputs_of, load_reference, mismatches
 
 PATH = os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), "..", "data", "reference_impacts.jsonl")
-#: small, fast impacts covering no damage, moderate damage, shattering, and a shear-weak material; at
-#: most 1000 sweeps per step, so that the no-damage case (an intact cluster: NLGS at its limit) stays short
+#: small, fast impacts covering no damage, moderate damage, shattering, a shear-weak material, and moderate
+#: damage with rigid fragments; at most 1000 sweeps per step, so that the no-damage case (an intact cluster:
+#: NLGS at its limit) stays short
 CASES = (
     ImpactSettings(cells=20, seed=0, velocity=0.5, window=3e-5, max_sweeps=1000),
     ImpactSettings(cells=20, seed=1, velocity=4.0, window=3e-5, max_sweeps=1000),
     ImpactSettings(cells=20, seed=2, velocity=10.0, window=3e-5, max_sweeps=1000),
     ImpactSettings(cells=12, seed=3, velocity=6.0, Ct=0.5e6, mu=0.2, window=3e-5, max_sweeps=1000),
+    ImpactSettings(cells=20, seed=1, velocity=4.0, window=3e-5, max_sweeps=1000, rigid_after=5e-6),
 )
 
 if "--check" in sys.argv[1:]:

@@ -38,12 +38,11 @@ namespace {
 	Real alertDistanceOf(Real fixed, Real steps, Real dt, Real speed, Real size) { return std::max(fixed > 0 ? fixed : steps * dt * speed, 1e-8 * size); }
 }
 
-const std::vector<int>& Ig2_Polyhedra_Polyhedra_CellContactGeom::fragmentLabels() const
+const MoreauJeanSolver* Ig2_Polyhedra_Polyhedra_CellContactGeom::solverEngine() const
 {
-	static const std::vector<int> none;
 	for (const auto& e : scene->engines)
-		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e.get())) return solver->fragmentOf;
-	return none;
+		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e.get())) return solver;
+	return nullptr;
 }
 
 bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const
@@ -91,6 +90,12 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 {
 	const auto& a = static_cast<const Polyhedra&>(*s1);
 	const auto& b = static_cast<const Polyhedra&>(*s2);
+	const MoreauJeanSolver* solver = solverEngine();
+	const auto              id1 = I->getId1(), id2 = I->getId2();
+	auto                    same = [&](const std::vector<int>& label) {
+                return size_t(std::max(id1, id2)) < label.size() && label[id1] >= 0 && label[id1] == label[id2];
+	};
+	if (I->geom && solver && same(solver->rigidOf)) return true; // one rigid body: nothing moved between them
 	if (auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get())) {
 		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
 		if (phys && phys->failed) {
@@ -100,9 +105,7 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 		}
 		return updateInterface(*g, st1, st2);
 	}
-	const std::vector<int>& label = fragmentLabels();
-	const auto              id1 = I->getId1(), id2 = I->getId2();
-	if (size_t(std::max(id1, id2)) < label.size() && label[id1] >= 0 && label[id1] == label[id2]) return false; // same intact fragment
+	if (solver && same(solver->fragmentOf)) return false; // same intact fragment
 	shared_ptr<CellCellGeom> g = YADE_PTR_DYN_CAST<CellCellGeom>(I->geom);
 	const bool               fresh = !g;
 	if (fresh) g = shared_ptr<CellCellGeom>(new CellCellGeom);

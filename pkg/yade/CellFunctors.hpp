@@ -12,6 +12,8 @@
 
 namespace yade {
 
+class MoreauJeanSolver;
+
 class Bo1_Polyhedra_SweptAabb : public BoundFunctor {
 public:
 	void go(const shared_ptr<Shape>& shape, shared_ptr<Bound>& bound, const Se3r& se3, const Body* body) override;
@@ -42,8 +44,8 @@ public:
 private:
 	// Common-plane contact of two cells into g's generic fields; false if they are farther than the alert distance.
 	bool detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const;
-	// The solver's fragment labels (empty if there is none in O.engines).
-	const std::vector<int>& fragmentLabels() const;
+	// The solver in O.engines (null if there is none): its fragment labels and rigid fragments.
+	const MoreauJeanSolver* solverEngine() const;
 	// Moves an intact interface's material points with the cells (placing them on first use).
 	bool updateInterface(BondedInterfaceGeom& g, const State& st1, const State& st2) const;
 
@@ -58,7 +60,7 @@ public:
 		"from the common-plane rule (:yref:`CellCellGeom`: separating axis of largest separation among the face normals and "
 		"edge cross products, overlap of the support features); two cells of the same intact fragment get none (their "
 		"vertex and edge contacts of the tessellation are not interfaces, MODEL.md §1). Fragments are those of "
-		":yref:`MoreauJeanSolver.fragmentOf`. Alert distance as for planes. With :yref:`pointPlacement<Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement>` "
+		":yref:`MoreauJeanSolver.fragmentOf`. Two cells of the same rigid fragment (:yref:`MoreauJeanSolver.rigidOf`) do not move relative to each other: their geometry is left as it was. Alert distance as for planes. With :yref:`pointPlacement<Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement>` "
 		"= 'vertices' the points are instead the polygon's corners, at most 4 (those nearest a right angle), with equal shares, as LMGC90 places them.",
 		((int, pointsPerInterface, 3, , "Contact points per interface on the inertia ellipse (>= 3); not used by the 'vertices' placement."))
 		((std::string, pointPlacement, "ellipse", , "Where an interface's points go: 'ellipse' (default; pointsPerInterface points reproducing the polygon's area, centroid and second moment) or 'vertices' (the polygon's corners, at most 4, nearest a right angle first; shares s/n; LMGC90's face-to-face points)."))

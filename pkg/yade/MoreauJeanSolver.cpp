@@ -5,6 +5,7 @@
 #include "law/InterfaceLaw.hpp"
 #include "solver/Nlgs.hpp"
 #include "solver/ProximalNewton.hpp"
+#include "solver/RigidAggregate.hpp"
 #include <core/Body.hpp>
 #include <core/BodyContainer.hpp>
 #include <core/Interaction.hpp>
@@ -55,9 +56,11 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		warmStartOrder = lastValid.warmStartOrder;
 		domains        = lastValid.domains;
 		threads        = lastValid.threads;
+		rigidAfter     = lastValid.rigidAfter;
+		rigidWakeSpeed = lastValid.rigidWakeSpeed;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed };
 }
 
 void MoreauJeanSolver::validate() const
@@ -77,6 +80,8 @@ void MoreauJeanSolver::validate() const
 		throw std::invalid_argument("MoreauJeanSolver.sweepOrder = '" + sweepOrder + "' is invalid: must be 'forward', 'alternating' or 'random'");
 	bcm::requireInRange("MoreauJeanSolver.domains", domains, Range { 1, 1024, false, false }, "number of domains of the forward sweeps");
 	bcm::requireInRange("MoreauJeanSolver.threads", threads, Range { 0, 1024, false, false }, "threads solving the domains (0: OpenMP's setting, yade -jN)");
+	bcm::requireInRange("MoreauJeanSolver.rigidWakeSpeed", rigidWakeSpeed, Range::nonNegative(), "approach speed that frees a rigid fragment [m/s]");
+	bcm::requireInRange("MoreauJeanSolver.rigidAfter", rigidAfter, Range { 0, 1e9, false, false }, "steps without failure before a fragment moves as one rigid body (0: never)");
 	if (convergence != "velocity" && convergence != "impulse")
 		throw std::invalid_argument("MoreauJeanSolver.convergence = '" + convergence + "' is invalid: must be 'velocity' or 'impulse'");
 	if (sweepFrom != "gravity" && sweepFrom != "stored")
@@ -144,6 +149,15 @@ namespace {
 		bool                 plane;  // a cell-plane contact (where its dissipation is booked)
 		size_t               first, count;
 		std::vector<int>     keys;
+		Body::id_t           id1, id2;
+	};
+
+	// A fragment moving as one rigid body this step: one more entry of the solver's bodies, after the scene's.
+	struct RigidFragment {
+		std::vector<Body::id_t>           ids;
+		std::vector<bcm::solver::Member>  members; // at the start of the step
+		bcm::solver::RigidAggregate       body;
+		bcm::solver::Twist                start;   // the rigid motion of the members' start velocities (θ-method's v⁻)
 	};
 
 	// The law's view of point k of an intact interface.
@@ -181,6 +195,7 @@ void MoreauJeanSolver::action()
 	validate();
 	scene->forces.sync();
 	const auto nb = scene->bodies->size();
+	if (lastFailureIter.size() != nb) lastFailureIter.resize(nb, -1);
 
 	// ---------------------------------------------------------------- free velocities
 	std::vector<BodyStep> steps(nb);
@@ -228,6 +243,60 @@ void MoreauJeanSolver::action()
 		d.w = s.wFree;
 	}
 
+	// ---------------------------------------------------------------- rigid fragments
+	// Each one is a body of the contact problem (index nb + k) standing for its cells, whose own entries are
+	// then fixed: points between a member and anything else act on the fragment, points inside it are dropped.
+	// chosen at the end of the last step, and kept for this one whatever rigidAfter says now: the geometry
+	// between their cells was not recomputed at its start
+	if (rigidOf.size() != nb) rigidOf.assign(nb, -1);
+	std::vector<RigidFragment> rigid;
+	std::vector<int>           solverIndex(nb);
+	std::iota(solverIndex.begin(), solverIndex.end(), 0);
+	rigidCells = 0;
+	{
+		std::map<int, std::vector<Body::id_t>> members;
+		for (const auto& b : *scene->bodies) {
+			const int k = b && size_t(b->id) < rigidOf.size() ? rigidOf[b->id] : -1;
+			if (k >= 0 && steps[b->id].dynamic && b->state->blockedDOFs == 0) members[k].push_back(b->id); // else made non-dynamic since
+		}
+		for (auto& [k, ids] : members) {
+			rigid.emplace_back();
+			rigid.back().ids = std::move(ids);
+		}
+	}
+	for (size_t k = 0; k < rigid.size(); ++k) {
+		RigidFragment&                  f = rigid[k];
+		std::vector<bcm::solver::Twist> free, start;
+		for (Body::id_t id : f.ids) {
+			const BodyStep& s = steps[id];
+			f.members.push_back({ s.mass, (*scene->bodies)[id]->state->pos, s.inertia });
+			free.push_back({ s.vFree, s.wFree });
+			start.push_back({ s.v0, s.w0 });
+			dofs[id].invMass.setZero();
+			dofs[id].invInertia.setZero();
+			dofs[id].fixed  = true;
+			solverIndex[id] = int(nb + k);
+		}
+		f.body                         = bcm::solver::combine(f.members);
+		f.start                        = bcm::solver::rigidMotion(f.body, f.members, start);
+		const bcm::solver::Twist motion = bcm::solver::rigidMotion(f.body, f.members, free);
+		// the cells' relative motion stops: the impulses inside the fragment take that energy
+		E.collisionCells += bcm::solver::kineticEnergy(f.members, free) - bcm::solver::kineticEnergy(f.body, motion);
+		BodyDofs d;
+		d.v          = motion.v;
+		d.w          = motion.w;
+		d.invMass    = Vec3::Constant(1 / f.body.mass);
+		d.invInertia = f.body.inertia.inverse();
+		dofs.push_back(d);
+		rigidCells += int(f.ids.size());
+	}
+	auto centreOf = [&](int i) -> Vector3r { return size_t(i) < nb ? (*scene->bodies)[i]->state->pos : rigid[size_t(i) - nb].body.centre; };
+	auto startVelocity = [&](int i, const Vector3r& arm) -> Vector3r {
+		if (size_t(i) < nb) return steps[i].v0 + steps[i].w0.cross(arm);
+		const bcm::solver::Twist& t = rigid[size_t(i) - nb].start;
+		return t.v + t.w.cross(arm);
+	};
+
 	// ---------------------------------------------------------------- contact points
 	std::vector<Point> points;
 	std::vector<Group> groups;
@@ -246,9 +315,11 @@ void MoreauJeanSolver::action()
 		if (!geom || !phys || geom->points1.empty()) continue;
 		const Body::id_t a = I->getId1(), b = I->getId2();
 		if (!steps[a].dynamic && !steps[b].dynamic) continue;
+		const int sa = solverIndex[a], sb = solverIndex[b];
+		if (sa == sb) continue; // inside a rigid fragment
 		auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
 		if (bonded && bonded->failed) bonded = nullptr;
-		Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {} };
+		Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
 		if (bonded && bonded->openings.size() != geom->points1.size()) {
 			bonded->openings.assign(geom->points1.size(), 0);
 			bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
@@ -265,10 +336,10 @@ void MoreauJeanSolver::action()
 		const Mat3 frame = frameOf(*geom);
 		for (size_t k = 0; k < geom->points1.size(); ++k) {
 			Point p;
-			p.a     = a;
-			p.b     = b;
-			p.ra    = geom->points1[k] - bodyState(a).pos;
-			p.rb    = geom->points2[k] - bodyState(b).pos;
+			p.a     = sa;
+			p.b     = sb;
+			p.ra    = geom->points1[k] - centreOf(sa);
+			p.rb    = geom->points2[k] - centreOf(sb);
 			p.frame = frame;
 			// a failed point of a still intact interface (per-point failure) is a contact like any other
 			const bool cohesive = bonded && !bonded->failedPoints[k];
@@ -277,7 +348,7 @@ void MoreauJeanSolver::action()
 			if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
 			const Vec3 uf = bcm::solver::localVelocity(dofs, p);
 			// velocity before the free step, with the same lever arms
-			const Vec3 um = frame.transpose() * ((steps[b].v0 + steps[b].w0.cross(p.rb)) - (steps[a].v0 + steps[a].w0.cross(p.ra)));
+			const Vec3 um = frame.transpose() * (startVelocity(sb, p.rb) - startVelocity(sa, p.ra));
 			auto       it = previous.find(geom->keys[k]);
 			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
 			if (cohesive) {
@@ -334,20 +405,20 @@ void MoreauJeanSolver::action()
 	const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
 	if (domains > 1) {
 		// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
-		std::vector<Real> weight(nb, 0);
+		std::vector<Real> weight(dofs.size(), 0);
 		for (const Point& p : points) {
 			weight[p.a] += 0.5;
 			weight[p.b] += 0.5;
 		}
-		std::vector<std::pair<Real, Body::id_t>> moving;
-		Real                                     total = 0;
-		for (const auto& b : *scene->bodies)
-			if (b && !dofs[b->id].fixed && weight[b->id] > 0) {
-				moving.push_back({ b->state->pos.dot(up), b->id });
-				total += weight[b->id];
+		std::vector<std::pair<Real, int>> moving;
+		Real                              total = 0;
+		for (size_t i = 0; i < dofs.size(); ++i)
+			if (!dofs[i].fixed && weight[i] > 0) {
+				moving.push_back({ centreOf(int(i)).dot(up), int(i) });
+				total += weight[i];
 			}
 		std::sort(moving.begin(), moving.end());
-		set.bodyDomain.assign(nb, -1);
+		set.bodyDomain.assign(dofs.size(), -1);
 		Real below = 0;
 		for (const auto& [height, id] : moving) {
 			set.bodyDomain[id] = std::min(domains - 1, int(domains * (below + 0.5 * weight[id]) / total));
@@ -360,7 +431,7 @@ void MoreauJeanSolver::action()
 		// sweep from the supports upwards: the load path then carries information through the cluster
 		// in the first sweeps instead of one cell per sweep
 		std::vector<Real> height(points.size());
-		for (size_t k = 0; k < points.size(); ++k) height[k] = (bodyState(points[k].a).pos + points[k].ra).dot(up);
+		for (size_t k = 0; k < points.size(); ++k) height[k] = (centreOf(points[k].a) + points[k].ra).dot(up);
 		set.baseOrder.resize(points.size());
 		std::iota(set.baseOrder.begin(), set.baseOrder.end(), 0);
 		std::stable_sort(set.baseOrder.begin(), set.baseOrder.end(), [&](size_t x, size_t y) { return height[x] < height[y]; });
@@ -405,6 +476,12 @@ void MoreauJeanSolver::action()
 	if (!converged) ++unconvergedSteps;
 	nPoints = int(points.size());
 	joiningPoints = fallback.joiningPoints;
+	for (size_t k = 0; k < rigid.size(); ++k) // the members' velocities in their fragment's motion
+		for (size_t m = 0; m < rigid[k].ids.size(); ++m) {
+			const bcm::solver::Twist t = bcm::solver::memberMotion(rigid[k].body, { dofs[nb + k].v, dofs[nb + k].w }, rigid[k].members[m].position);
+			dofs[rigid[k].ids[m]].v = t.v;
+			dofs[rigid[k].ids[m]].w = t.w;
+		}
 
 	// ---------------------------------------------------------------- laws' state, energy split
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
@@ -454,7 +531,11 @@ void MoreauJeanSolver::action()
 				else ++nOpen;
 			}
 		}
-		if (g.bonded) decideFailure(*g.bonded, *g.geom, E);
+		if (g.bonded) {
+			const int before = nFailed + nFailedPoints;
+			decideFailure(*g.bonded, *g.geom, E);
+			if (nFailed + nFailedPoints != before) lastFailureIter[g.id1] = lastFailureIter[g.id2] = int(scene->iter);
+		}
 	}
 
 	// ---------------------------------------------------------------- prescribed motions
@@ -463,7 +544,8 @@ void MoreauJeanSolver::action()
 	// work computed, as the difference; otherwise the budget's closure measures round-off honestly.
 	bool prescribed = false;
 	for (const Point& p : points)
-		for (Body::id_t id : { p.a, p.b }) {
+		for (int id : { p.a, p.b }) {
+			if (size_t(id) >= nb) continue; // a rigid fragment: dynamic, no blocked DOF
 			const Body& body = *(*scene->bodies)[id];
 			prescribed |= steps[id].dynamic ? body.state->blockedDOFs != 0 : steps[id].moves;
 		}
@@ -477,7 +559,7 @@ void MoreauJeanSolver::action()
 
 	// ---------------------------------------------------------------- positions, orientations, velocities
 	for (const auto& b : *scene->bodies) {
-		if (!b || !steps[b->id].moves) continue;
+		if (!b || !steps[b->id].moves || solverIndex[b->id] != b->id) continue;
 		State&          st = *b->state;
 		const BodyStep& s  = steps[b->id];
 		const BodyDofs& d  = dofs[b->id];
@@ -500,8 +582,36 @@ void MoreauJeanSolver::action()
 		E.rotation += kineticEnergy(after, Vector3r::Zero(), st.angVel) - before;
 		E.kinetic += kineticEnergy(after, st.vel, st.angVel);
 	}
+	for (size_t k = 0; k < rigid.size(); ++k) {
+		// one rigid motion for all members; the fragment keeps its angular momentum as its inertia turns
+		const RigidFragment& f      = rigid[k];
+		const BodyDofs&      d      = dofs[nb + k];
+		const Vector3r       centre = f.body.centre + h * ((1 - theta) * f.start.v + theta * d.v);
+		const Vector3r       rot    = h * ((1 - theta) * f.start.w + theta * d.w);
+		const Real           angle  = rot.norm();
+		const Quaternionr    q      = angle > 0 ? Quaternionr(Eigen::AngleAxis<Real>(angle, rot / angle)) : Quaternionr::Identity();
+		const Mat3           R      = q.toRotationMatrix();
+		bcm::solver::RigidAggregate turned = f.body;
+		turned.centre                      = centre;
+		turned.inertia                     = R * f.body.inertia * R.transpose();
+		const Vector3r w                   = turned.inertia.inverse() * (f.body.inertia * d.w);
+		E.rotation += bcm::solver::kineticEnergy(turned, { Vec3::Zero(), w }) - bcm::solver::kineticEnergy(f.body, { Vec3::Zero(), d.w });
+		for (Body::id_t id : f.ids) {
+			State& st = *(*scene->bodies)[id]->state;
+			st.pos    = centre + R * (st.pos - f.body.centre);
+			st.ori    = (q * st.ori).normalized();
+			st.vel    = d.v + w.cross(st.pos - centre);
+			st.angVel = w;
+			BodyStep   after = steps[id];
+			const Mat3 Ri    = st.ori.toRotationMatrix();
+			after.inertia    = Ri * st.inertia.asDiagonal() * Ri.transpose();
+			st.angMom        = after.inertia * w;
+			E.kinetic += kineticEnergy(after, st.vel, st.angVel);
+		}
+	}
 	if (scene->trackEnergy) addEnergies(E);
 	if (nFailedLastStep > 0 || fragmentOf.size() != nb) updateFragments();
+	chooseRigidFragments();
 }
 
 void MoreauJeanSolver::decideFailure(BondedInterfacePhys& phys, const CellContactGeom& geom, StepEnergy& E)

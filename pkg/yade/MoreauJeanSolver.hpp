@@ -22,6 +22,7 @@ public:
 
 	void validate() const; // throws std::invalid_argument naming the first setting out of range
 	void updateFragments(); // fragmentOf from the intact interfaces
+	void chooseRigidFragments(); // rigidOf for this step (rigidAfter > 0)
 
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping
@@ -34,9 +35,10 @@ private:
 		Real        relaxation;
 		std::string sweepOrder, convergence, sweepFrom, solver;
 		Real        newtonRho;
-		int         maxIterations, checkEvery, warmStartOrder, domains, threads;
+		int         maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter;
+		Real        rigidWakeSpeed;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 
 public:
@@ -80,6 +82,11 @@ public:
 		((std::string, sweepOrder, "forward", Attr::triggerPostLoad, "Order of the points in a sweep: 'forward' (default; measured fastest), 'alternating' (forward then backward) or 'random' (reshuffled every sweep, reproducibly)."))
 		((int, domains, 1, Attr::triggerPostLoad, "'forward' sweeps: moving bodies split into this many slabs of equal counts along -gravity; a sweep solves the points inside each slab, the slabs side by side on :yref:`threads<MoreauJeanSolver.threads>` threads, then the points joining slabs. The results depend on domains, not on threads; 1: one sequential sweep, >= 1."))
 		((int, threads, 0, Attr::triggerPostLoad, "Threads solving the :yref:`domains<MoreauJeanSolver.domains>` side by side; 0: OpenMP's setting (yade -jN), >= 0."))
+		((int, rigidAfter, 0, Attr::triggerPostLoad, "> 0: a fragment (cells joined by intact interfaces, at least two) none of whose cells has seen an interface or point fail for rigidAfter steps, once at least one has, moves as one rigid body: its momentum is kept, its inner contact problem is not solved, its intact interfaces can no longer fail, and the geometry between its cells is not recomputed (:yref:`Ig2_Polyhedra_Polyhedra_CellContactGeom`). The kinetic energy of its cells' relative motion when it becomes rigid is dissipated (collisionCells). An intact particle that never failed stays free. A cell wedged between two cells of another fragment (contact normals more than 120° apart) joins their fragments into one rigid body, or keeps both free. 0 (default): every cell moves on its own, >= 0."))
+		((Real, rigidWakeSpeed, 0.05, Attr::triggerPostLoad, "A rigid fragment (:yref:`rigidAfter<MoreauJeanSolver.rigidAfter>`) one of whose contacts with another body (a cell outside it, a plane) will close within the next step at a normal speed above this [m/s] moves on its own cells in that step (a collision can break a quiet fragment), >= 0."))
+		((std::vector<int>, rigidOf, , Attr::readonly, "Rigid fragment of each body id in the last step (-1: moving on its own); see :yref:`rigidAfter<MoreauJeanSolver.rigidAfter>`."))
+		((int, rigidCells, 0, Attr::readonly, "Cells that moved in rigid fragments in the last step."))
+		((std::vector<int>, lastFailureIter, , Attr::readonly, "Iteration of the last failure of an interface or point of each body id (-1: none)."))
 		((int, joiningPoints, 0, Attr::readonly, "Points joining two domains in the last step (solved after the domains, on one thread)."))
 		((std::string, sweepFrom, "gravity", Attr::triggerPostLoad, "Base order of the points in a forward sweep: 'gravity' (from the lowest point up, along -gravity; +z without gravity) or 'stored' (interaction order)."))
 		((int, andersonDepth, 6, , "> 0: Anderson acceleration of the NLGS sweep map, combining the last andersonDepth sweeps so as to minimise the combined change (restarted whenever the residual grows; the last iterate is always a plain sweep's, so impulses stay admissible); 0: plain NLGS. Measured on a 100-cell particle: resting 282 -> 5 sweeps per step, 6 m/s impact 595 -> 326."))

@@ -37,7 +37,9 @@ class ImpactSettings:
     velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
-    NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both), rigid_after [s] (None or 0: never; else a fragment
+    whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
+    [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
@@ -77,6 +79,8 @@ class ImpactSettings:
     relaxation: float = 1.0
     anderson: int = 6
     check_every: int = 1
+    rigid_after: float = None
+    rigid_wake_speed: float = None
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
@@ -118,6 +122,9 @@ class ImpactSettings:
         if c.sweep_order not in ("forward", "alternating", "random"):
             raise ValueError("sweep_order = %r is invalid: must be 'forward', 'alternating' or 'random'" % (c.sweep_order,))
         c.domains = checks.integer("domains", c.domains, 1, 1024)
+        if c.rigid_after is not None:
+            c.rigid_after = checks.non_negative("rigid_after", c.rigid_after)
+        c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
@@ -191,7 +198,9 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, checkEvery=s.check_every, theta=s.theta)
+                              andersonDepth=s.anderson, checkEvery=s.check_every, theta=s.theta,
+                              rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
+                              rigidWakeSpeed=s.rigid_wake_speed)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True
@@ -303,6 +312,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "cg_iterations_total": solver.totalLinearIterations,
         "point_updates_total": solver.totalUpdates,
         "unconverged_steps": solver.unconvergedSteps,
+        "rigid_cells": solver.rigidCells,
         "max_penetration": solver.maxPenetration,
         "energy_closure_error": budget["closure_error"],
         "end_criterion": end,

@@ -409,6 +409,95 @@ class WarmStartAndDomains(unittest.TestCase):
         self.assertLess(budget["closure_error"], 1e-9, budget)
 
 
+class RigidFragments(unittest.TestCase):
+    """Fragments moving as one rigid body once their cells have seen no failure for rigidAfter steps."""
+
+    def shatter(self, steps, after_step=None, **solver_options):
+        O.reset()
+        p = bcm.build_particle(n_cells=30, seed=2, orientation="random")
+        bcm.scene.place_above_plane(p, gap=1e-6, velocity=(0, 0, -20.0))
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-4, max_sweeps=3000, **solver_options)
+        O.dt = 2e-7
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        history = []
+        for _ in range(steps):
+            O.step()
+            history.append(({i: tuple(O.bodies[i].state.pos) for i in p.cell_ids}, list(solver().rigidOf)))
+            if after_step:
+                after_step()
+        return p, history, bcm.scene.energy_budget(KE0)
+
+    def test_rigid_fragments_keep_their_shape_and_the_budget_closes(self):
+        p, history, budget = self.shatter(steps=80, rigidAfter=10, rigidWakeSpeed=1e3)
+        self.assertGreater(solver().nFailed, 0)
+        self.assertGreater(solver().rigidCells, 0)
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+        for name in bcm.scene.ENERGY_TERMS:
+            self.assertTrue(math.isfinite(budget[name]), name)
+        # two cells of one rigid fragment keep their distance to round-off while it moves as one body
+        (before, rigid), (after, rigid_after) = history[-20], history[-1]
+        pairs = [(i, j) for i in p.cell_ids for j in p.cell_ids if i < j and rigid[i] >= 0 and rigid[i] == rigid[j] == rigid_after[i] == rigid_after[j]]
+        self.assertTrue(pairs)
+        moved = max((Vector3(*after[i]) - Vector3(*before[i])).norm() for i, _ in pairs)
+        self.assertGreater(moved, 1e-7)
+        for i, j in pairs:
+            d0 = (Vector3(*before[i]) - Vector3(*before[j])).norm()
+            d1 = (Vector3(*after[i]) - Vector3(*after[j])).norm()
+            self.assertLess(abs(d1 - d0), 1e-12 * d0, (i, j))
+        # their intact interfaces no longer change, and nothing fails inside them
+        frozen = [(I.id1, I.id2, tuple(I.phys.openings)) for I in O.interactions
+                  if I.isReal and isinstance(I.phys, bcm.BondedInterfacePhys) and rigid_after[I.id1] >= 0 and rigid_after[I.id1] == rigid_after[I.id2]]
+        self.assertTrue(frozen)
+        for _ in range(5):
+            O.step()
+        for id1, id2, openings in frozen:
+            self.assertEqual(tuple(O.interactions[id1, id2].phys.openings), openings)
+
+    def test_a_fragment_about_to_be_hit_moves_on_its_own_cells(self):
+        # after each step: a cell with a contact closing within the next step faster than rigidWakeSpeed (to
+        # another rigid fragment, a free cell or the plane) must not be part of a rigid fragment in that step
+        wake, hits, rigid_steps = 0.05, [], []
+
+        def check():
+            rigid_of = solver().rigidOf
+            rigid_steps.append(max(rigid_of) >= 0)
+            for I in O.interactions:
+                g = I.geom
+                if not I.isReal or not len(g.points1):
+                    continue
+                r1 = rigid_of[I.id1] if I.id1 < len(rigid_of) else -1
+                r2 = rigid_of[I.id2] if I.id2 < len(rigid_of) else -1
+                if r1 == r2 and r1 >= 0:
+                    continue
+                s1, s2 = O.bodies[I.id1].state, O.bodies[I.id2].state
+                for k, gap in enumerate(g.gaps()):
+                    v1 = s1.vel + s1.angVel.cross(g.points1[k] - s1.pos)
+                    v2 = s2.vel + s2.angVel.cross(g.points2[k] - s2.pos)
+                    un = (v2 - v1).dot(g.normal)
+                    if un < -wake and gap + 2 * O.dt * un <= 0:
+                        hits.append((O.iter, I.id1, I.id2, r1, r2))
+
+        self.shatter(steps=80, after_step=check, rigidAfter=10, rigidWakeSpeed=wake)
+        self.assertTrue(any(rigid_steps))  # some fragments were rigid, and
+        self.assertTrue(hits)              # some contacts closed fast: none of them on a rigid fragment's cell
+        self.assertEqual([h for h in hits if h[3] >= 0 or h[4] >= 0], [])
+
+    def test_off_by_default_and_an_intact_particle_stays_free(self):
+        self.assertEqual(bcm.MoreauJeanSolver().rigidAfter, 0)
+        O.reset()
+        p = bcm.build_particle(n_cells=12, seed=1)
+        bcm.scene.place_above_plane(p, gap=0.0)
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000, rigidAfter=1)
+        O.dt = 2e-7
+        for _ in range(10):
+            O.step()
+        self.assertEqual(solver().nFailed, 0)
+        self.assertEqual(solver().rigidCells, 0)
+
+
 class NewtonSolver(unittest.TestCase):
     """solver='newton' on the closed-form cases, and against NLGS on a bonded particle."""
 
@@ -486,7 +575,8 @@ class SolverSettings(unittest.TestCase):
         s = bcm.MoreauJeanSolver()
         for name, value, text in (("theta", 0.0, "(0, 1]"), ("theta", 1.5, "(0, 1]"), ("tolerance", -1e-6, "(0, inf)"),
                                   ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)"), ("warmStartOrder", 3, "[1, 2]"),
-                                  ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,")):
+                                  ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,"),
+                                  ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))

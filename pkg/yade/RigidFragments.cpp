@@ -1,0 +1,93 @@
+// Which fragments move as one rigid body in the next step (MoreauJeanSolver.rigidAfter): the policy, kept
+// apart from the stepping that carries it out (MoreauJeanSolver.cpp).
+#include "CellContactGeom.hpp"
+#include "MoreauJeanSolver.hpp"
+#include <core/Body.hpp>
+#include <core/BodyContainer.hpp>
+#include <core/Interaction.hpp>
+#include <core/InteractionContainer.hpp>
+#include <core/Scene.hpp>
+#include <algorithm>
+#include <functional>
+#include <map>
+#include <numeric>
+
+namespace yade {
+
+void MoreauJeanSolver::chooseRigidFragments()
+{
+	const size_t nb = scene->bodies->size();
+	rigidOf.assign(nb, -1);
+	if (rigidAfter <= 0 || fragmentOf.size() != nb) return;
+	const int               labels = fragmentOf.empty() ? 0 : *std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1;
+	std::vector<int>        cells(size_t(labels), 0), latest(size_t(labels), -1);
+	std::vector<char>       movable(size_t(labels), 1);
+	for (const auto& b : *scene->bodies) {
+		if (!b || size_t(b->id) >= nb || fragmentOf[b->id] < 0) continue;
+		const size_t f = size_t(fragmentOf[b->id]);
+		++cells[f];
+		latest[f] = std::max(latest[f], lastFailureIter[b->id]);
+		movable[f] &= b->isDynamic() && b->state->blockedDOFs == 0 && b->state->mass > 0;
+	}
+	// A cell pinched between two cells of another fragment (contact normals more than 120° apart) is wedged in
+	// it: had only that fragment been made rigid, a wedge that does not fit (overlaps on both sides) could only
+	// be resolved by driving the cell out at any speed.  The two fragments move as one rigid body, or stay free.
+	std::vector<int> parent(static_cast<size_t>(labels));
+	std::iota(parent.begin(), parent.end(), 0);
+	std::function<int(int)> find = [&](int f) { return parent[f] == f ? f : (parent[f] = find(parent[f])); };
+	std::map<std::pair<Body::id_t, int>, std::vector<Vector3r>> normals; // (cell, fragment) -> normals towards the cell
+	for (const auto& I : *scene->interactions) {
+		const auto* geom = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		if (!I->isReal() || !geom || geom->points1.empty()) continue;
+		const Body::id_t ids[2] = { I->getId1(), I->getId2() };
+		if (size_t(std::max(ids[0], ids[1])) >= nb || fragmentOf[ids[0]] == fragmentOf[ids[1]]) continue;
+		for (int side = 0; side < 2; ++side) {
+			const Body::id_t member = ids[side], other = ids[1 - side];
+			if (fragmentOf[member] < 0 || fragmentOf[other] < 0) continue; // a plane wedges nothing
+			const Vector3r towards = side == 0 ? geom->normal : Vector3r(-geom->normal);
+			auto&          seen    = normals[std::make_pair(other, fragmentOf[member])];
+			for (const Vector3r& n : seen)
+				if (n.dot(towards) < -0.5) {
+					const int x = find(fragmentOf[member]), y = find(fragmentOf[other]);
+					parent[std::max(x, y)] = std::min(x, y);
+				}
+			seen.push_back(towards);
+		}
+	}
+	std::vector<int>  clusterCells(size_t(labels), 0), clusterLatest(size_t(labels), -1);
+	std::vector<char> clusterMovable(size_t(labels), 1);
+	for (int f = 0; f < labels; ++f) {
+		const size_t r = size_t(find(f));
+		clusterCells[r] += cells[f];
+		clusterLatest[r] = std::max(clusterLatest[r], latest[f]);
+		clusterMovable[r] &= movable[f];
+	}
+	// A collision can break a fragment that was quiet: one whose contact with another body (a cell outside its
+	// cluster, a plane) closes within the next step faster than rigidWakeSpeed moves on its own cells then.
+	auto clusterOf = [&](Body::id_t id) { return size_t(id) < nb && fragmentOf[id] >= 0 ? find(fragmentOf[id]) : -1; };
+	const Real h   = scene->dt;
+	for (const auto& I : *scene->interactions) {
+		const auto* geom = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		if (!I->isReal() || !geom || geom->points1.empty()) continue;
+		const int c1 = clusterOf(I->getId1()), c2 = clusterOf(I->getId2());
+		if (c1 == c2 || (c1 >= 0 && !clusterMovable[c1] && c2 >= 0 && !clusterMovable[c2])) continue;
+		const State &s1 = *(*scene->bodies)[I->getId1()]->state, &s2 = *(*scene->bodies)[I->getId2()]->state;
+		for (size_t k = 0; k < geom->points1.size(); ++k) {
+			const Vector3r v1 = s1.vel + s1.angVel.cross(geom->points1[k] - s1.pos), v2 = s2.vel + s2.angVel.cross(geom->points2[k] - s2.pos);
+			const Real     un = (v2 - v1).dot(geom->normal); // < 0: approaching
+			if (un < -rigidWakeSpeed && geom->gap(k) + 2 * h * un <= 0) {
+				if (c1 >= 0) clusterMovable[c1] = 0;
+				if (c2 >= 0) clusterMovable[c2] = 0;
+			}
+		}
+	}
+	std::vector<int> rank(size_t(labels), -1);
+	int              count = 0;
+	for (size_t r = 0; r < size_t(labels); ++r) // from the next step on
+		if (find(int(r)) == int(r) && clusterCells[r] >= 2 && clusterMovable[r] && clusterLatest[r] >= 0 && scene->iter + 1 - clusterLatest[r] >= rigidAfter)
+			rank[r] = count++;
+	for (size_t id = 0; id < nb; ++id)
+		if (fragmentOf[id] >= 0) rigidOf[id] = rank[size_t(find(fragmentOf[id]))];
+}
+
+} // namespace yade
