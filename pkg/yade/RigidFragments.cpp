@@ -62,8 +62,9 @@ void MoreauJeanSolver::chooseRigidFragments()
 		clusterLatest[r] = std::max(clusterLatest[r], latest[f]);
 		clusterMovable[r] &= movable[f];
 	}
-	// A collision can break a fragment that was quiet: one whose contact with another body (a cell outside its
-	// cluster, a plane) closes within the next step faster than rigidWakeSpeed moves on its own cells then.
+	// A collision can break a fragment that was quiet: one with a contact (to a cell outside its cluster, a plane)
+	// touching within the next step at a relative speed above rigidWakeSpeed moves on its own cells then.  The
+	// tangential part counts too: a spinning fragment landing on the plane fails in shear.
 	auto clusterOf = [&](Body::id_t id) { return size_t(id) < nb && fragmentOf[id] >= 0 ? find(fragmentOf[id]) : -1; };
 	const Real h   = scene->dt;
 	for (const auto& I : *scene->interactions) {
@@ -75,7 +76,7 @@ void MoreauJeanSolver::chooseRigidFragments()
 		for (size_t k = 0; k < geom->points1.size(); ++k) {
 			const Vector3r v1 = s1.vel + s1.angVel.cross(geom->points1[k] - s1.pos), v2 = s2.vel + s2.angVel.cross(geom->points2[k] - s2.pos);
 			const Real     un = (v2 - v1).dot(geom->normal); // < 0: approaching
-			if (un < -rigidWakeSpeed && geom->gap(k) + 2 * h * un <= 0) {
+			if ((v2 - v1).norm() > rigidWakeSpeed && geom->gap(k) + 2 * h * un <= 0) {
 				if (c1 >= 0) clusterMovable[c1] = 0;
 				if (c2 >= 0) clusterMovable[c2] = 0;
 			}

@@ -456,8 +456,8 @@ class RigidFragments(unittest.TestCase):
             self.assertEqual(tuple(O.interactions[id1, id2].phys.openings), openings)
 
     def test_a_fragment_about_to_be_hit_moves_on_its_own_cells(self):
-        # after each step: a cell with a contact closing within the next step faster than rigidWakeSpeed (to
-        # another rigid fragment, a free cell or the plane) must not be part of a rigid fragment in that step
+        # after each step: a cell with a contact touching within the next step at a relative speed above
+        # rigidWakeSpeed (to another rigid fragment, a free cell or the plane) must not be in a rigid fragment then
         wake, hits, rigid_steps = 0.05, [], []
 
         def check():
@@ -476,7 +476,7 @@ class RigidFragments(unittest.TestCase):
                     v1 = s1.vel + s1.angVel.cross(g.points1[k] - s1.pos)
                     v2 = s2.vel + s2.angVel.cross(g.points2[k] - s2.pos)
                     un = (v2 - v1).dot(g.normal)
-                    if un < -wake and gap + 2 * O.dt * un <= 0:
+                    if (v2 - v1).norm() > wake and gap + 2 * O.dt * un <= 0:
                         hits.append((O.iter, I.id1, I.id2, r1, r2))
 
         self.shatter(steps=80, after_step=check, rigidAfter=10, rigidWakeSpeed=wake)
