@@ -1,8 +1,10 @@
 """Benchmark of the main job: the default impact in several configurations of the solver (the defaults
 against the extrapolated warm start, domains and threads, or Newton), in the same run; where the time goes.
 
-    scripts/yade-bcm -n -x scripts/bench_impact.py [--configs new extrapolated domains2 threads2 newton rigid20us ...] [--repeats 3] [--range]
-                                                   [--seeds 0 1 2] [--velocities 6 10] [impact settings as key=value, e.g. cells=200]
+    scripts/yade-bcm -n -x scripts/bench_impact.py [impact settings as key=value, e.g. cells=200] [--repeats 3] [--range]
+                                                   [--configs new extrapolated domains2 threads2 newton rigid20us ...]
+                                                   [--seeds 0 1 2] [--velocities 6 10]
+(the settings first, or after "--": the lists of --configs, --seeds and --velocities would take them in)
 
 For each configuration: the median wall time over the repeats, steps, iterations (Newton) or sweeps (NLGS) per
 step, unconverged steps, the cost per point evaluation, the split between particle building, detection
@@ -52,10 +54,15 @@ for item in args.settings:
     overrides[key] = value if isinstance(default, str) else type(default or 0.0)(value)
 
 
+def settings_for(config, **extra):
+    """The impact of a configuration: its overrides, then the command line's, then `extra`."""
+    return ImpactSettings(**dict(CONFIGS[config][0], **dict(overrides, **extra)))
+
+
 def median_run(config, repeats, **extra):
     runs = []
     for k in range(repeats):
-        r = run(ImpactSettings(**dict(CONFIGS[config][0], **dict(overrides, **extra))), progress=None)
+        r = run(settings_for(config, **extra), progress=None)
         runs.append(r)
         sys.stderr.write("%s run %d/%d: %.1f s, %d steps\n" % (config, k + 1, repeats, r["wall_time_s"], r["steps"]))
     r = sorted(runs, key=lambda x: x["wall_time_s"])[len(runs) // 2]
@@ -75,7 +82,7 @@ def case_table():
         for seed in seeds:
             first = None
             for config in args.configs:
-                r = run(ImpactSettings(**dict(CONFIGS[config][0], **dict(overrides, velocity=v, seed=seed))), progress=None)
+                r = run(settings_for(config, velocity=v, seed=seed), progress=None)
                 first = first or r
                 total[config][0] += r["wall_time_s"]
                 total[config][1] += r["sweeps_total"]
@@ -132,7 +139,7 @@ if args.range:
     print("  %6s %5s %8s %7s %10s %8s %8s %6s" % ("v", "seed", "wall s", "steps", "it/step", "unconv", "D_w", "N_f"))
     for v in (1.0, 2.0, 4.0):
         for seed in (0, 1, 2):
-            r = run(ImpactSettings(**dict(CONFIGS[args.configs[0]][0], **dict(overrides, velocity=v, seed=seed))), progress=None)
+            r = run(settings_for(args.configs[0], velocity=v, seed=seed), progress=None)
             print("  %6.1f %5d %8.2f %7d %10.1f %8d %8.4f %6d" % (v, seed, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"],
                                                                    r["unconverged_steps"], r["D_w"], r["N_f"]))
             sys.stdout.flush()
