@@ -192,6 +192,7 @@ if(BCM_BUILD_TESTS)
     tests/unit/test_contact_points.cpp
     tests/unit/test_solvers.cpp
     tests/unit/test_rigid_aggregate.cpp
+    tests/unit/test_disjoint_sets.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)

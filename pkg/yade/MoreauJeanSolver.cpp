@@ -1,6 +1,7 @@
 #include "MoreauJeanSolver.hpp"
 #include "CellContactGeom.hpp"
 #include "CellContactPhys.hpp"
+#include "common/DisjointSets.hpp"
 #include "common/Validation.hpp"
 #include "law/InterfaceLaw.hpp"
 #include "solver/Nlgs.hpp"
@@ -14,7 +15,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -673,24 +673,20 @@ void MoreauJeanSolver::decideFailure(BondedInterfacePhys& phys, const CellContac
 
 void MoreauJeanSolver::updateFragments()
 {
-	const size_t     nb = scene->bodies->size();
-	std::vector<int> parent(nb);
-	std::iota(parent.begin(), parent.end(), 0);
-	std::function<int(int)> find = [&](int i) { return parent[i] == i ? i : (parent[i] = find(parent[i])); };
-	std::vector<bool>       cell(nb, false);
+	const size_t      nb = scene->bodies->size();
+	bcm::DisjointSets sets(nb);
+	std::vector<bool> cell(nb, false);
 	for (const auto& I : *scene->interactions) {
 		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
 		if (!phys) continue;
 		cell[I->getId1()] = cell[I->getId2()] = true;
-		if (phys->failed) continue;
-		const int a = find(I->getId1()), b = find(I->getId2());
-		if (a != b) parent[std::max(a, b)] = std::min(a, b);
+		if (!phys->failed) sets.unite(I->getId1(), I->getId2());
 	}
 	fragmentOf.assign(nb, -1);
 	std::map<int, int> rank;
 	for (size_t i = 0; i < nb; ++i)
 		if (cell[i]) {
-			const int r = find(int(i));
+			const int r = sets.find(int(i));
 			if (!rank.count(r)) rank[r] = int(rank.size());
 			fragmentOf[i] = rank[r];
 		}

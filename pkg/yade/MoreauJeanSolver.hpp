@@ -22,7 +22,7 @@ public:
 
 	void validate() const; // throws std::invalid_argument naming the first setting out of range
 	void updateFragments(); // fragmentOf from the intact interfaces
-	void chooseRigidFragments(); // rigidOf for this step (rigidAfter > 0)
+	void chooseRigidFragments(); // rigidOf for the next step (all -1 unless rigidAfter > 0)
 
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping

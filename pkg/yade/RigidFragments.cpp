@@ -2,15 +2,14 @@
 // apart from the stepping that carries it out (MoreauJeanSolver.cpp).
 #include "CellContactGeom.hpp"
 #include "MoreauJeanSolver.hpp"
+#include "common/DisjointSets.hpp"
 #include <core/Body.hpp>
 #include <core/BodyContainer.hpp>
 #include <core/Interaction.hpp>
 #include <core/InteractionContainer.hpp>
 #include <core/Scene.hpp>
 #include <algorithm>
-#include <functional>
 #include <map>
-#include <numeric>
 
 namespace yade {
 
@@ -29,12 +28,15 @@ void MoreauJeanSolver::chooseRigidFragments()
 		latest[f] = std::max(latest[f], lastFailureIter[b->id]);
 		movable[f] &= b->isDynamic() && b->state->blockedDOFs == 0 && b->state->mass > 0;
 	}
+	// a cluster of fragments is quiet for long enough only if one of them is (the cluster's last failure is
+	// one of theirs): if none is, nothing below can make a fragment rigid
+	const auto quietLongEnough = [&](int last) { return last >= 0 && scene->iter + 1 - last >= rigidAfter; };
+	if (std::none_of(latest.begin(), latest.end(), quietLongEnough)) return;
 	// A cell pinched between two cells of another fragment (contact normals more than 120° apart) is wedged in
 	// it: had only that fragment been made rigid, a wedge that does not fit (overlaps on both sides) could only
 	// be resolved by driving the cell out at any speed.  The two fragments move as one rigid body, or stay free.
-	std::vector<int> parent(static_cast<size_t>(labels));
-	std::iota(parent.begin(), parent.end(), 0);
-	std::function<int(int)> find = [&](int f) { return parent[f] == f ? f : (parent[f] = find(parent[f])); };
+	bcm::DisjointSets clusters(static_cast<size_t>(labels));
+	auto              find = [&](int f) { return clusters.find(f); };
 	std::map<std::pair<Body::id_t, int>, std::vector<Vector3r>> normals; // (cell, fragment) -> normals towards the cell
 	for (const auto& I : *scene->interactions) {
 		const auto* geom = dynamic_cast<const CellContactGeom*>(I->geom.get());
@@ -47,10 +49,7 @@ void MoreauJeanSolver::chooseRigidFragments()
 			const Vector3r towards = side == 0 ? geom->normal : Vector3r(-geom->normal);
 			auto&          seen    = normals[std::make_pair(other, fragmentOf[member])];
 			for (const Vector3r& n : seen)
-				if (n.dot(towards) < -0.5) {
-					const int x = find(fragmentOf[member]), y = find(fragmentOf[other]);
-					parent[std::max(x, y)] = std::min(x, y);
-				}
+				if (n.dot(towards) < -0.5) clusters.unite(fragmentOf[member], fragmentOf[other]);
 			seen.push_back(towards);
 		}
 	}
@@ -85,7 +84,7 @@ void MoreauJeanSolver::chooseRigidFragments()
 	std::vector<int> rank(size_t(labels), -1);
 	int              count = 0;
 	for (size_t r = 0; r < size_t(labels); ++r) // from the next step on
-		if (find(int(r)) == int(r) && clusterCells[r] >= 2 && clusterMovable[r] && clusterLatest[r] >= 0 && scene->iter + 1 - clusterLatest[r] >= rigidAfter)
+		if (find(int(r)) == int(r) && clusterCells[r] >= 2 && clusterMovable[r] && quietLongEnough(clusterLatest[r]))
 			rank[r] = count++;
 	for (size_t id = 0; id < nb; ++id)
 		if (fragmentOf[id] >= 0) rigidOf[id] = rank[size_t(find(fragmentOf[id]))];
