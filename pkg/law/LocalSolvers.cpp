@@ -40,35 +40,46 @@ namespace law {
 		const double lower  = std::max(0., d.norm() / radius - s.maxCoeff());
 		double       lambda = hint && *hint > lower ? *hint : lower;
 		const double inverseRadius = 1 / radius, largest = s.maxCoeff();
-		for (int it = 0; it < 100; ++it) { // four divisions per iteration: this loop is the sweeps' hot spot
-			const double q0 = 1 / (s[0] + lambda), q1 = 1 / (s[1] + lambda);
-			const double a = e[0] * q0, b = e[1] * q1;
-			const double inverseNorm = 1 / std::sqrt(a * a + b * b);
-			const double phi         = inverseNorm - inverseRadius;
-			const double dphi        = (a * a * q0 + b * b * q1) * inverseNorm * inverseNorm * inverseNorm;
-			const double step        = phi / dphi;
-			lambda                   = std::max(lower, lambda - step);
-			if (std::abs(step) <= 1e-15 * (lambda + largest)) break;
+		// With p_i = s_i + λ: |x| = N/D, N² = e₀²p₁² + e₁²p₀², D = p₀p₁, so φ = D/N - 1/radius and the Newton
+		// step φ/φ' = N²(D - N/radius) / (e₀²p₁³ + e₁²p₀³): one square root and one division per iteration
+		// (this loop is the sweeps' hot spot), and a positive denominator without cancellation.
+		for (int it = 0; it < 100; ++it) {
+			const double p0 = s[0] + lambda, p1 = s[1] + lambda;
+			const double u = e[0] * p1, v = e[1] * p0;
+			const double N2 = u * u + v * v;
+			const double step = N2 * (p0 * p1 - std::sqrt(N2) * inverseRadius) / (e[0] * e[0] * p1 * p1 * p1 + e[1] * e[1] * p0 * p0 * p0);
+			lambda            = std::max(lower, lambda - step);
+			// quadratic convergence: the error after a step of δ is O(δ²), round-off once δ is 1e-9 relative
+			if (std::abs(step) <= 1e-9 * (lambda + largest)) break;
 		}
 		if (hint) *hint = lambda;
-		Vec2 x = -S.vectors * Vec2(e[0] / (s[0] + lambda), e[1] / (s[1] + lambda));
-		return x * (radius / x.norm()); // on the circle exactly
+		// x(λ) = -Q (e_i/p_i) is parallel to -Q (e₀p₁, e₁p₀): put on the circle exactly
+		const Vec2 parallel(e[0] * (s[1] + lambda), e[1] * (s[0] + lambda));
+		return -S.vectors * parallel * (radius / parallel.norm());
 	}
 
 	Vec2 minimizeInDisk(const Mat2& S, const Vec2& d, double radius) { return minimizeInDisk(DiskOperator(S), d, radius); }
 
 	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap) { return solveCohesive(CohesiveOperator(W), c, tensionCap, shearCap); }
 
-	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, double* multipliers)
+	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, CohesiveHints* hints)
 	{
+		if (hints && hints->tensionBound) {
+			const double rn = -tensionCap;
+			const Vec2   rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap, &hints->tangential);
+			// optimal if the normal impulse, free, would go below the cap: its gradient is then >= 0 at the cap
+			if (c[0] + W.Wtn.dot(rt) + W.Wnn * rn >= 0) return Vec3(rn, rt[0], rt[1]);
+		}
 		// normal unconstrained: eliminate r_n through its stationarity condition (Schur complement)
 		const Vec2 d  = c.tail<2>() - W.Wtn * (c[0] / W.Wnn);
-		Vec2       rt = minimizeInDisk(W.schur, d, shearCap, multipliers);
+		Vec2       rt = minimizeInDisk(W.schur, d, shearCap, hints ? &hints->schur : nullptr);
 		double     rn = -(c[0] + W.Wtn.dot(rt)) / W.Wnn;
-		if (rn < -tensionCap) { // the tension cap binds (convexity: then it binds at the optimum)
+		const bool bound = rn < -tensionCap;
+		if (bound) { // the tension cap binds (convexity: then it binds at the optimum)
 			rn = -tensionCap;
-			rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap, multipliers ? multipliers + 1 : nullptr);
+			rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap, hints ? &hints->tangential : nullptr);
 		}
+		if (hints) hints->tensionBound = bound;
 		return Vec3(rn, rt[0], rt[1]);
 	}
 

@@ -50,9 +50,17 @@ namespace law {
 	// minimisation of ½ rᵀWr + cᵀr over [-tensionCap, ∞) × disk(shearCap), solved exactly, W's
 	// off-diagonal terms included.
 	Vec3 solveCohesive(const Mat3& W, const Vec3& c, double tensionCap, double shearCap);
-	// The same, factorised; multipliers (optional, in/out): the disk's with the normal free and with the
-	// tension cap binding (see minimizeInDisk).
-	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, double* multipliers = nullptr);
+	// What the last solve of a point found, to start its next solve there (sweeps reuse them): the disk
+	// multipliers with the normal free and with the tension cap binding (see minimizeInDisk), and whether
+	// the tension cap bound.
+	struct CohesiveHints {
+		double schur = 0, tangential = 0;
+		bool   tensionBound = false;
+	};
+	// The same, factorised; hints optional, in/out.  A point whose tension cap bound last time is tried that
+	// way first, which needs one disk minimisation instead of two when it still binds (the same optimum: the
+	// problem is convex, and the normal impulse's optimality condition is checked).
+	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, CohesiveHints* hints = nullptr);
 
 	// Cohesionless point (failed interface, contact, plane): Signorini–Coulomb,
 	//   r_n >= 0, u_n >= 0, r_n·u_n = 0;  |r_t| <= mu·r_n;  u_t != 0  =>  r_t = -mu·r_n·u_t/|u_t|.

@@ -37,7 +37,7 @@ namespace solver {
 		Mat3 frame;         // columns: normal (from a to b), tangent 1, tangent 2
 		Mat3 W, Winv;       // Delassus block in the local frame and its inverse
 		law::CohesiveOperator cohesive; // W factorised for the cohesive local solve (Law::Cohesive only)
-		double diskMultipliers[2] = { 0, 0 }; // its last disk multipliers: starts for the next sweep's solve
+		law::CohesiveHints hints;   // what its last local solve found: the next sweep's start (Law::Cohesive only)
 		Vec3 shift;         // law shift added to the local velocity (gap/h, Δ/h, restitution)
 		Vec3 r;             // impulse in the local frame (warm start in, solution out)
 		Vec3 uRef;          // reference velocity of the point for the convergence measure (its free velocity)

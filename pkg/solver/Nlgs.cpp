@@ -12,7 +12,7 @@ namespace solver {
 		double updatePoint(std::vector<BodyDofs>& bodies, Point& p, const Settings& settings, double& size)
 		{
 			const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
-			const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, p.diskMultipliers)
+			const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, &p.hints)
 			                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
 			const Vec3 dr = settings.relaxation * (local - p.r);
 			applyImpulse(bodies, p, dr);

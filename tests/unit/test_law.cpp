@@ -72,6 +72,33 @@ TEST(Cohesive, CoupledBlockSatisfiesTheLawExactly)
 	}
 }
 
+TEST(Cohesive, HintsOfTheLastSolveGiveTheSameImpulse)
+{
+	// a point solved again with what its last solve found (a sweep's case), right or wrong about the
+	// tension cap: the same optimum as a solve from nothing, to round-off
+	const CohesiveOperator W(coupledW());
+	std::mt19937           rng(5);
+	std::normal_distribution<double> n(0, 2);
+	int bound = 0, free = 0;
+	for (int k = 0; k < 400; ++k) {
+		const Vec3   c(n(rng), n(rng), n(rng));
+		const double tn = std::abs(n(rng)), ts = std::abs(n(rng));
+		const Vec3   cold = solveCohesive(W, c, tn, ts);
+		CohesiveHints last;
+		solveCohesive(W, Vec3(c + 0.3 * Vec3(n(rng), n(rng), n(rng))), tn, ts, &last); // a neighbouring problem
+		for (bool guess : { false, true }) {
+			CohesiveHints hints = last;
+			hints.tensionBound  = guess;
+			const Vec3 r        = solveCohesive(W, c, tn, ts, &hints);
+			EXPECT_LT((r - cold).norm(), 1e-13 * (1 + cold.norm())) << k << (guess ? " tried bound" : " tried free");
+			EXPECT_EQ(hints.tensionBound, cold[0] == -tn) << k; // what it found, for the next solve
+		}
+		(cold[0] == -tn ? bound : free)++;
+	}
+	EXPECT_GT(bound, 50);
+	EXPECT_GT(free, 50);
+}
+
 TEST(SignoriniCoulomb, SeparatingGivesNoImpulse)
 {
 	const Mat3 W = Mat3::Identity();
