@@ -254,7 +254,11 @@ namespace geometry {
 		};
 		if (hint) {
 			tryAxis(*hint);
-			if (bestSep > alert) return out; // the old plane still separates them by more than the alert distance
+			if (bestSep > alert) { // the old plane still separates them by more than the alert distance
+				out.normal     = best;
+				out.separation = bestSep;
+				return out;
+			}
 		}
 		const Faces fA = facesOf(A), fB = facesOf(B);
 		for (const Faces* f : { &fA, &fB })

@@ -21,6 +21,7 @@ public:
 		((std::vector<Vector3r>, points2, , Attr::readonly, "Contact points on body 2 (world) [m]."))
 		((std::vector<Real>, weights, , Attr::readonly, "Area share of each point (interfaces) [m²], or 1 (contacts)."))
 		((std::vector<int>, keys, , Attr::readonly, "Identity of each point across steps (point index or vertex id), for warm starts."))
+		((Vector3r, separatingAxis, Vector3r::Zero(), Attr::readonly, "Cells apart at the last detection: the axis along which they were then more than the alert distance apart (zero: none). The next detection projects both cells on it first and, if they still are, stops there: the full search (:yref:`Ig2_Polyhedra_Polyhedra_CellContactGeom`) is for pairs that may touch."))
 		,
 		/* ctor */ createIndex();
 		,
@@ -70,7 +71,7 @@ public:
 		"Contact between two cells that share no interface (they belong to different fragments), by the common-plane rule: "
 		"normal of the separating axis of largest separation, points at the overlap of the two cells' support features "
 		"(1 point for a vertex, 2 for an edge, the overlap polygon's vertices for a face).",
-		((Real, separation, 0, Attr::readonly, "Signed distance between the two cells' support planes [m] (negative: overlap)."))
+		((Real, separation, 0, Attr::readonly, "Signed distance between the two cells' support planes [m] (negative: overlap); for cells apart, their distance along the axis that showed it (a lower bound of their distance)."))
 		,
 		/* ctor */ createIndex();
 	);

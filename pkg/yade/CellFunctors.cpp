@@ -57,12 +57,28 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 			s.vertices.push_back(st.pos + st.ori * v);
 			reach = std::max(reach, v.norm());
 		}
-		const std::vector<int> tri = const_cast<Polyhedra*>(pair)->GetSurfaceTriangulation();
-		for (size_t k = 0; k + 2 < tri.size(); k += 3) s.triangles.push_back({ tri[k], tri[k + 1], tri[k + 2] });
 		size = std::max(size, reach);
 	}
 	const Real speed = (st2.vel - st1.vel).norm() + st1.angVel.norm() * reach1 + st2.angVel.norm() * reach2;
 	const Real alert = alertDistanceOf(alertDistance, alertSteps, scene->dt, speed, size);
+	auto*      cc    = dynamic_cast<CellCellGeom*>(&g);
+	if (g.points1.empty() && g.separatingAxis.squaredNorm() > 0) {
+		// apart last time: if the axis that showed it still shows them more than the alert distance apart, they
+		// do not touch (any axis bounds their distance from below), which is what the full search would find
+		const Vector3r& n    = g.separatingAxis;
+		Real            maxA = -std::numeric_limits<Real>::infinity(), minB = std::numeric_limits<Real>::infinity();
+		for (const Vector3r& v : A.vertices) maxA = std::max(maxA, n.dot(v));
+		for (const Vector3r& v : B.vertices) minB = std::min(minB, n.dot(v));
+		if (minB - maxA > alert) {
+			if (cc) cc->separation = minB - maxA;
+			return false;
+		}
+	}
+	for (const auto* pair : { &a, &b }) {
+		bcm::geometry::ConvexShape& s   = pair == &a ? A : B;
+		const std::vector<int>      tri = const_cast<Polyhedra*>(pair)->GetSurfaceTriangulation();
+		for (size_t k = 0; k + 2 < tri.size(); k += 3) s.triangles.push_back({ tri[k], tri[k + 1], tri[k + 2] });
+	}
 	const bool     hasHint = !g.points1.empty();
 	const Vector3r hint    = g.normal;
 	const auto     c       = bcm::geometry::cellPairContact(A, B, alert, hasHint ? &hint : nullptr);
@@ -72,7 +88,8 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 	g.points2.clear();
 	g.weights.clear();
 	g.keys.clear();
-	if (auto* cc = dynamic_cast<CellCellGeom*>(&g)) cc->separation = c.separation;
+	if (cc) cc->separation = c.separation;
+	g.separatingAxis = !c.touching && c.separation > alert ? Vector3r(c.normal) : Vector3r::Zero();
 	if (!c.touching) return false;
 	g.normal  = c.normal;
 	g.tangent = bcm::geometry::someTangent(c.normal);
@@ -110,9 +127,9 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 	const bool               fresh = !g;
 	if (fresh) g = shared_ptr<CellCellGeom>(new CellCellGeom);
 	const bool touching = detect(a, b, st1, st2, *g, 0);
+	if (fresh) I->geom = g; // a pair apart keeps its geometry (not real without phys): its separating axis is tried first next step
 	// an existing contact that opened keeps its (empty) geometry; the Law2 functor then ends the interaction
 	if (!touching && !force && !I->isReal()) return false;
-	if (fresh) I->geom = g;
 	return true;
 }
 

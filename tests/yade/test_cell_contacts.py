@@ -53,6 +53,28 @@ class TwoFreeCubes(unittest.TestCase):
         self.assertAlmostEqual(budget["collision"] / KE0, 0.5, delta=1e-9)
         self.assertLess(budget["closure_error"], 1e-12)
 
+    def test_cells_apart_are_settled_by_their_last_separating_axis(self):
+        O.reset()
+        p = bcm.build_cells([cube(self.a), cube(self.a, (1.5 * self.a, 0, 0))], material=bcm.BondedCellMat(density=1000))
+        A, B = [O.bodies[i] for i in p.cell_ids]
+        # boxes enlarged by a cell size: the collider proposes the pair long before the cells touch
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-12, bound_margin=self.a)
+        O.dt = 1e-5
+        B.state.vel = Vector3(-1.0, 0, 0)
+        O.step()
+        for step in range(1, 40):  # the gap closes by 1e-5 m per step from 5e-4 m: still apart
+            gap = (B.state.pos[0] - 0.5 * self.a) - (A.state.pos[0] + 0.5 * self.a)  # where the step detects them
+            O.step()
+            I = O.interactions[A.id, B.id]
+            self.assertFalse(I.isReal)
+            self.assertAlmostEqual(abs(I.geom.separatingAxis[0]), 1.0, delta=1e-12)
+            # the separation then comes from the projections on that axis: the true gap, not a stale value
+            self.assertAlmostEqual(I.geom.separation, gap, delta=1e-12)
+        for _ in range(20):
+            O.step()
+        self.assertTrue(O.interactions[A.id, B.id].isReal)  # and they meet as before
+        self.assertEqual(len(O.interactions[A.id, B.id].geom.points1), 4)
+
     def test_edge_to_face_gives_two_points(self):
         _, _, _, points = self.collide(Quaternion(Vector3(0, 0, 1), math.pi / 4))
         self.assertEqual(points, 2)
