@@ -99,8 +99,10 @@ namespace solver {
 		class Anderson {
 		public:
 			explicit Anderson(size_t depth) : depth(depth), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
-			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate in `out`.
-			void next(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& out)
+			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate in `out`, and
+			// in `velocitiesOut` the bodies' velocities for it from theirs after the sweep (`velocities`): they are
+			// affine in the impulses, so the same combination gives them without re-applying every impulse.
+			void next(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& out, const Eigen::VectorXd& velocities, Eigen::VectorXd& velocitiesOut)
 			{
 				f = g - x;
 				if (hasLast) {
@@ -108,17 +110,21 @@ namespace solver {
 					if (dF.size() < depth) {
 						dF.emplace_back(f.size());
 						dG.emplace_back(f.size());
+						dV.emplace_back(velocities.size());
 					}
 					dF[slot] = f - lastF;
 					dG[slot] = g - lastG;
+					dV[slot] = velocities - lastV;
 					if (count < depth) ++count;
 					else oldest = (oldest + 1) % depth;
 					for (size_t j = 0; j < count; ++j) gram(slot, j) = gram(j, slot) = dF[slot].dot(dF[j]);
 				}
-				lastF   = f;
-				lastG   = g;
-				hasLast = true;
-				out     = g;
+				lastF         = f;
+				lastG         = g;
+				lastV         = velocities;
+				hasLast       = true;
+				out           = g;
+				velocitiesOut = velocities;
 				if (count == 0) return;
 				const Eigen::Index m = Eigen::Index(count);
 				Eigen::VectorXd    rhs(m);
@@ -127,7 +133,10 @@ namespace solver {
 				G.diagonal().array() += 1e-14 * G.diagonal().maxCoeff() + 1e-300; // round-off level: keeps it definite
 				const Eigen::VectorXd gamma = G.ldlt().solve(rhs);
 				if (!gamma.allFinite()) return;
-				for (Eigen::Index j = 0; j < m; ++j) out -= gamma[j] * dG[j];
+				for (Eigen::Index j = 0; j < m; ++j) {
+					out -= gamma[j] * dG[j];
+					velocitiesOut -= gamma[j] * dV[j];
+				}
 			}
 			void restart()
 			{
@@ -138,10 +147,24 @@ namespace solver {
 		private:
 			size_t                       depth, count = 0, oldest = 0;
 			Eigen::MatrixXd              gram;
-			std::vector<Eigen::VectorXd> dF, dG;
-			Eigen::VectorXd              f, lastF, lastG;
+			std::vector<Eigen::VectorXd> dF, dG, dV;
+			Eigen::VectorXd              f, lastF, lastG, lastV;
 			bool                         hasLast = false;
 		};
+
+		void gatherVelocities(const std::vector<BodyDofs>& bodies, Eigen::VectorXd& v)
+		{
+			v.resize(6 * bodies.size());
+			for (size_t k = 0; k < bodies.size(); ++k) v.segment<6>(6 * k) << bodies[k].v, bodies[k].w;
+		}
+		void scatterVelocities(const Eigen::VectorXd& v, std::vector<BodyDofs>& bodies)
+		{
+			for (size_t k = 0; k < bodies.size(); ++k)
+				if (!bodies[k].fixed) {
+					bodies[k].v = v.segment<3>(6 * k);
+					bodies[k].w = v.segment<3>(6 * k + 3);
+				}
+		}
 
 		void gather(const std::vector<Point>& points, Eigen::VectorXd& x)
 		{
@@ -164,7 +187,7 @@ namespace solver {
 		double velocity = 0;
 		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
 		Anderson        anderson(size_t(std::max(0, settings.andersonDepth)));
-		Eigen::VectorXd x, g, nxt;
+		Eigen::VectorXd x, g, nxt, velocities, nextVelocities;
 		double          lastResidual = 1e300;
 		const bool      split        = settings.order == SweepOrder::Forward && settings.domains > 1 && !settings.bodyDomain.empty();
 		const auto      parts        = split ? splitByDomain(points, order, settings) : std::vector<std::vector<size_t>>();
@@ -188,13 +211,19 @@ namespace solver {
 				if (rep.residual > lastResidual) anderson.restart();
 				lastResidual              = rep.residual;
 				gather(points, g);
-				anderson.next(x, g, nxt);
-				bodies                    = free;
+				gatherVelocities(bodies, velocities);
+				anderson.next(x, g, nxt, velocities, nextVelocities);
 				for (size_t k = 0; k < points.size(); ++k) points[k].r = nxt.segment<3>(3 * k);
-				if (split) applyByParts(bodies, points, parts, settings);
-				else
-					for (const Point& p : points) applyImpulse(bodies, p, p.r);
+				scatterVelocities(nextVelocities, bodies);
 			}
+		}
+		if (settings.andersonDepth > 0) {
+			// the combined velocities carry the round-off of every sweep: V = V_free + M⁻¹ H r exactly again, as the
+			// energy identity needs (by parts in domains: each body adds its impulses in a thread-independent order)
+			bodies = free;
+			if (split) applyByParts(bodies, points, parts, settings);
+			else
+				for (const Point& p : points) applyImpulse(bodies, p, p.r);
 		}
 		return rep;
 	}

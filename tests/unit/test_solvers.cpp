@@ -258,6 +258,28 @@ TEST(Solvers, NewtonImpulsesReproduceTheVelocitiesExactly)
 	}
 }
 
+TEST(Solvers, NlgsWithAndersonEndsWithVelocitiesOfItsImpulses)
+{
+	// Anderson combines the bodies' velocities along with the impulses (both affine in them); at the end
+	// V = V_free + M⁻¹ H r holds to the last bit again, converged or stopped at the sweep limit
+	for (int maxSweeps : { 7, 100000 }) {
+		Scene                       s    = clusterOnGround(2.0, 0.05);
+		const std::vector<BodyDofs> free = s.bodies;
+		Settings                    set;
+		set.tolerance     = 1e-9;
+		set.maxSweeps     = maxSweeps;
+		set.andersonDepth = 6;
+		const Report rep  = solve(s.bodies, s.points, set);
+		EXPECT_EQ(rep.converged, maxSweeps > 7);
+		std::vector<BodyDofs> again;
+		applyAllImpulses(again, free, s.points);
+		for (size_t k = 0; k < s.bodies.size(); ++k) {
+			EXPECT_EQ(s.bodies[k].v, again[k].v) << "body " << k;
+			EXPECT_EQ(s.bodies[k].w, again[k].w) << "body " << k;
+		}
+	}
+}
+
 TEST(Solvers, NewtonKeepsBlockedAxes)
 {
 	Scene s;

@@ -385,8 +385,8 @@ class WarmStartAndDomains(unittest.TestCase):
 
     def test_extrapolated_warm_start_reaches_the_same_solution(self):
         # interfaces that open and slip at their caps but cannot fail (G_f large), so that no failure makes the
-        # runs diverge (12 cells, 20 steps): the extrapolated start must not leave more error than the plain
-        # one, against a run at a tolerance 1000 times tighter
+        # runs diverge (12 cells, 20 steps): both starts must end near a run
+        # at a tolerance 1000 times tighter
         tough = lambda: bcm.BondedCellMat(Gfn=1e3, Gft=1e3)
         run = lambda order, tol: self.drop(material=tough(), cells=12, steps=20, tolerance=tol, warmStartOrder=order)
         reference, _ = run(1, 1e-10)
@@ -395,7 +395,9 @@ class WarmStartAndDomains(unittest.TestCase):
         extrapolated, budget = run(2, 1e-7)
         self.assertLess(budget["closure_error"], 1e-9, budget)
         error = lambda state: max(abs(a - b) for x, y in zip(state, reference) for a, b in zip(x[3:], y[3:]))
-        self.assertLess(error(extrapolated), 10 * error(plain) + 1e-9, (error(extrapolated), error(plain)))
+        # within what tolerance 1e-7 leaves of 5 m/s, for both starts; not compared with each other: either error
+        # moves by orders of magnitude with round-off (the plain start's: 2e-4 and 8e-7 m/s in two builds)
+        self.assertLess(max(error(extrapolated), error(plain)), 1e-3, (error(extrapolated), error(plain)))
         # the older impulses follow the points: an interaction's list has its points' count
         for i in O.interactions:
             if i.isReal and i.phys.olderImpulses:
