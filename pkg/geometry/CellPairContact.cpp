@@ -6,16 +6,16 @@
 namespace bcm {
 namespace geometry {
 
+	double separationAlong(const ConvexShape& A, const ConvexShape& B, const Vec3& n)
+	{
+		double maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
+		for (const Vec3& v : A.vertices) maxA = std::max(maxA, n.dot(v));
+		for (const Vec3& v : B.vertices) minB = std::min(minB, n.dot(v));
+		return minB - maxA;
+	}
+
 	namespace {
 		using Vec2 = Eigen::Vector2d;
-
-		double separationAlong(const ConvexShape& A, const ConvexShape& B, const Vec3& n)
-		{
-			double maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
-			for (const Vec3& v : A.vertices) maxA = std::max(maxA, n.dot(v));
-			for (const Vec3& v : B.vertices) minB = std::min(minB, n.dot(v));
-			return minB - maxA;
-		}
 
 		// Faces of a triangulated convex shape: triangles grouped by (nearly) equal normals, each face's normal
 		// computed from its own vertices (angle-sorted fan from its smallest vertex), and its true edges (the

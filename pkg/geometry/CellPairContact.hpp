@@ -22,6 +22,10 @@ namespace geometry {
 		std::vector<Vec3> pointsA, pointsB; // facing points on A's and B's surfaces
 	};
 
+	// The gap between A and B along the unit axis n (from A towards B): min over B of n·x minus max over A;
+	// a lower bound of their distance, whatever the axis.
+	double separationAlong(const ConvexShape& A, const ConvexShape& B, const Vec3& n);
+
 	// `hint`: the previous step's normal, tried first (a persistent contact keeps its plane).
 	PairContact cellPairContact(const ConvexShape& A, const ConvexShape& B, double alert, const Vec3* hint = nullptr);
 

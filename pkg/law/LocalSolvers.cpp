@@ -64,11 +64,12 @@ namespace law {
 
 	Vec3 solveCohesive(const CohesiveOperator& W, const Vec3& c, double tensionCap, double shearCap, CohesiveHints* hints)
 	{
+		const double atCap = -tensionCap; // r_n when the tension cap binds
+		auto tangentialAtCap = [&] { return minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * atCap, shearCap, hints ? &hints->tangential : nullptr); };
 		if (hints && hints->tensionBound) {
-			const double rn = -tensionCap;
-			const Vec2   rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap, &hints->tangential);
+			const Vec2 rt = tangentialAtCap();
 			// optimal if the normal impulse, free, would go below the cap: its gradient is then >= 0 at the cap
-			if (c[0] + W.Wtn.dot(rt) + W.Wnn * rn >= 0) return Vec3(rn, rt[0], rt[1]);
+			if (c[0] + W.Wtn.dot(rt) + W.Wnn * atCap >= 0) return Vec3(atCap, rt[0], rt[1]);
 		}
 		// normal unconstrained: eliminate r_n through its stationarity condition (Schur complement)
 		const Vec2 d  = c.tail<2>() - W.Wtn * (c[0] / W.Wnn);
@@ -76,8 +77,8 @@ namespace law {
 		double     rn = -(c[0] + W.Wtn.dot(rt)) / W.Wnn;
 		const bool bound = rn < -tensionCap;
 		if (bound) { // the tension cap binds (convexity: then it binds at the optimum)
-			rn = -tensionCap;
-			rt = minimizeInDisk(W.tangential, c.tail<2>() + W.Wtn * rn, shearCap, hints ? &hints->tangential : nullptr);
+			rn = atCap;
+			rt = tangentialAtCap();
 		}
 		if (hints) hints->tensionBound = bound;
 		return Vec3(rn, rt[0], rt[1]);

@@ -220,10 +220,10 @@ namespace solver {
 		if (settings.andersonDepth > 0) {
 			// the combined velocities carry the round-off of every sweep: V = V_free + M⁻¹ H r exactly again, as the
 			// energy identity needs (by parts in domains: each body adds its impulses in a thread-independent order)
-			bodies = free;
-			if (split) applyByParts(bodies, points, parts, settings);
-			else
-				for (const Point& p : points) applyImpulse(bodies, p, p.r);
+			if (split) {
+				bodies = free;
+				applyByParts(bodies, points, parts, settings);
+			} else applyAllImpulses(bodies, free, points);
 		}
 		return rep;
 	}

@@ -65,12 +65,9 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 	if (g.points1.empty() && g.separatingAxis.squaredNorm() > 0) {
 		// apart last time: if the axis that showed it still shows them more than the alert distance apart, they
 		// do not touch (any axis bounds their distance from below), which is what the full search would find
-		const Vector3r& n    = g.separatingAxis;
-		Real            maxA = -std::numeric_limits<Real>::infinity(), minB = std::numeric_limits<Real>::infinity();
-		for (const Vector3r& v : A.vertices) maxA = std::max(maxA, n.dot(v));
-		for (const Vector3r& v : B.vertices) minB = std::min(minB, n.dot(v));
-		if (minB - maxA > alert) {
-			if (cc) cc->separation = minB - maxA;
+		const Real gap = bcm::geometry::separationAlong(A, B, g.separatingAxis);
+		if (gap > alert) {
+			if (cc) cc->separation = gap;
 			return false;
 		}
 	}
