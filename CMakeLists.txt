@@ -109,6 +109,7 @@ add_library(bcm_core STATIC
   pkg/solver/Nlgs.cpp
   pkg/solver/ProximalNewton.cpp
   pkg/solver/RigidAggregate.cpp
+  pkg/solver/InnerImpulses.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
@@ -192,6 +193,7 @@ if(BCM_BUILD_TESTS)
     tests/unit/test_contact_points.cpp
     tests/unit/test_solvers.cpp
     tests/unit/test_rigid_aggregate.cpp
+    tests/unit/test_inner_impulses.cpp
     tests/unit/test_disjoint_sets.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)

@@ -2,6 +2,10 @@
 per step, for a bonded-cell particle resting on the plane and during an impact, warm start on and off.
 
     scripts/yade-bcm -n -x scripts/bench_solver.py [--cells 100 1000] [--steps 40] [--dt 2e-7] [--tol 1e-4]
+                                                   [--rigid-intact off on] [--warm on off] [--cases rest impact]
+
+--rigid-intact on: intact fragments solved as checked rigid bodies (MoreauJeanSolver.rigidIntact); a resting
+particle is then one body on the plane's points.
 """
 import argparse
 import sys
@@ -20,27 +24,28 @@ parser.add_argument("--max-sweeps", type=int, default=1000)
 parser.add_argument("--velocity", type=float, default=6.0)
 parser.add_argument("--cases", nargs="+", default=["rest", "impact"], choices=["rest", "impact"])
 parser.add_argument("--warm", nargs="+", default=["on", "off"], choices=["on", "off"])
+parser.add_argument("--rigid-intact", nargs="+", default=["off"], choices=["on", "off"])
 args = parser.parse_args(sys.argv[1:])
 
 
-def setup(n, speed, warm):
+def setup(n, speed, warm, rigid):
     O.reset()
     p = bcm.build_particle(n_cells=n, seed=1, orientation="random")
     # resting: lowest vertex on the plane; impact: half a step above it, falling at `speed`
     bcm.scene.place_above_plane(p, gap=0.5 * speed * args.dt, velocity=(0, 0, -speed))
     bcm.scene.add_plane(0.0)
-    O.engines = bcm.scene.engines(tolerance=args.tol, max_sweeps=args.max_sweeps, warmStart=warm)
+    O.engines = bcm.scene.engines(tolerance=args.tol, max_sweeps=args.max_sweeps, warmStart=warm, rigidIntact=rigid)
     O.dt = args.dt
     return p
 
 
-print("%6s %8s %6s %8s %10s %10s %12s %12s %10s %10s %8s" % ("cells", "case", "warm", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "detect ms", "solve ms", "unconv"))
+print("%6s %8s %6s %6s %8s %10s %10s %12s %12s %10s %10s %8s %8s" % ("cells", "case", "warm", "rigid", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "detect ms", "solve ms", "unconv", "refused"))
 for n in args.cells:
     for case, speed in (("rest", 0.0), ("impact", args.velocity)):
         if case not in args.cases:
             continue
-        for warm in (w == "on" for w in args.warm):
-            setup(n, speed, warm)
+        for warm, rigid in ((w == "on", r == "on") for w in args.warm for r in args.rigid_intact):
+            setup(n, speed, warm, rigid)
             O.timingEnabled = True
             s = O.engines[-1]
             loop = [e for e in O.engines if type(e).__name__ in ("InteractionLoop", "InsertionSortCollider")]
@@ -51,8 +56,8 @@ for n in args.cells:
                 sweeps.append(s.sweeps)
             wall = time.perf_counter() - t0
             # detection = collider + InteractionLoop (contact geometry); solve = MoreauJeanSolver
-            print("%6d %8s %6s %8d %10.1f %10d %12.1f %12.2f %10.2f %10.2f %8d" % (
-                n, case, "on" if warm else "off", s.nPoints, sum(sweeps) / len(sweeps), max(sweeps),
+            print("%6d %8s %6s %6s %8d %10.1f %10d %12.1f %12.2f %10.2f %10.2f %8d %8d" % (
+                n, case, "on" if warm else "off", "on" if rigid else "off", s.nPoints, sum(sweeps) / len(sweeps), max(sweeps),
                 1e9 * s.solveTime / max(s.totalUpdates, 1), 1e3 * wall / args.steps,
-                1e-6 * sum(e.execTime for e in loop) / args.steps, 1e-6 * s.execTime / args.steps, s.unconvergedSteps))
+                1e-6 * sum(e.execTime for e in loop) / args.steps, 1e-6 * s.execTime / args.steps, s.unconvergedSteps, s.rigidRefused))
             sys.stdout.flush()

@@ -109,10 +109,13 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 	auto                    same = [&](const std::vector<int>& label) {
                 return size_t(std::max(id1, id2)) < label.size() && label[id1] >= 0 && label[id1] == label[id2];
 	};
-	if (I->geom && solver && same(solver->rigidOf)) return true; // one rigid body: nothing moved between them
+	// one rigid body: nothing moved between its cells (intact interfaces are updated all the same: cheap, and a
+	// checked fragment's check needs its points where they are)
+	const bool oneRigidBody = I->geom && solver && same(solver->rigidOf);
 	if (auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get())) {
 		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
 		if (phys && phys->failed) {
+			if (oneRigidBody) return true;
 			// a failed interface is an ordinary contact of its two cells; it stays an interaction (points may be none)
 			detect(a, b, st1, st2, *g, 1000);
 			return true;
@@ -120,6 +123,7 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 		return updateInterface(*g, st1, st2);
 	}
 	if (solver && same(solver->fragmentOf)) return false; // same intact fragment
+	if (oneRigidBody) return true;
 	shared_ptr<CellCellGeom> g = YADE_PTR_DYN_CAST<CellCellGeom>(I->geom);
 	const bool               fresh = !g;
 	if (fresh) g = shared_ptr<CellCellGeom>(new CellCellGeom);

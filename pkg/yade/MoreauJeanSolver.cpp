@@ -4,6 +4,7 @@
 #include "common/DisjointSets.hpp"
 #include "common/Validation.hpp"
 #include "law/InterfaceLaw.hpp"
+#include "solver/InnerImpulses.hpp"
 #include "solver/Nlgs.hpp"
 #include "solver/ProximalNewton.hpp"
 #include "solver/RigidAggregate.hpp"
@@ -158,6 +159,15 @@ namespace {
 		std::vector<bcm::solver::Member>  members; // at the start of the step
 		bcm::solver::RigidAggregate       body;
 		bcm::solver::Twist                start;   // the rigid motion of the members' start velocities (θ-method's v⁻)
+		bool                              checked = false; // rigidIntact: its motion is checked against its inner points' laws
+	};
+
+	// An intact interface inside a checked rigid fragment.
+	struct InnerInterface {
+		size_t               fragment;
+		CellContactGeom*     geom;
+		BondedInterfacePhys* phys;
+		Body::id_t           id1, id2;
 	};
 
 	// The law's view of point k of an intact interface.
@@ -173,6 +183,116 @@ namespace {
 	bcm::law::InterfaceParameters parametersOf(const BondedInterfacePhys& phys) { return { phys.Cn, phys.Ct, phys.Gfn, phys.Gft }; }
 
 	bcm::law::Reading readingOf(const BondedInterfacePhys& phys) { return phys.plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible; }
+
+	// rigidIntact: is each checked fragment's rigid motion a solution of the full step?  Its members need from the
+	// inner points their momentum change less what the outer points gave them; the inner impulses of least
+	// weighted norm that do it (in the frame of its first member, where the factorised problem stays valid while
+	// it moves rigidly) must lie strictly inside every point's caps.  Returns the refused fragments; the accepted
+	// ones' interfaces keep those impulses (the warm start of a later free step).
+	using InnerFactors = std::map<std::vector<int>, std::shared_ptr<bcm::solver::InnerImpulses>>;
+	std::vector<size_t> checkRigidFragments(const std::vector<RigidFragment>& rigid, const std::vector<InnerInterface>& inner, const std::vector<Group>& groups,
+	                                        const std::vector<Point>& points, const std::vector<BodyDofs>& dofs, const std::vector<BodyStep>& steps,
+	                                        const std::vector<int>& solverIndex, const BodyContainer& bodies, Real h, InnerFactors& factors, long& checks)
+	{
+		const size_t        nb = steps.size();
+		std::vector<size_t> refused;
+		InnerFactors        kept; // only the fragments still rigid keep their factorisation
+		for (size_t k = 0; k < rigid.size(); ++k) {
+			if (!rigid[k].checked) continue;
+			++checks;
+			const RigidFragment&        f = rigid[k];
+			std::map<Body::id_t, int>   memberOf;
+			for (size_t m = 0; m < f.ids.size(); ++m) memberOf[f.ids[m]] = int(m);
+			const Mat3                  toFrame = bodies[f.ids[0]]->state->ori.toRotationMatrix().transpose();
+			auto                        pos     = [&](Body::id_t id) -> const Vector3r& { return bodies[id]->state->pos; };
+			// what the inner points must give each member
+			std::vector<bcm::solver::MemberLoad> loads(f.ids.size());
+			for (size_t m = 0; m < f.ids.size(); ++m) {
+				const Body::id_t id = f.ids[m];
+				const BodyStep&  s  = steps[id];
+				loads[m].force      = s.mass * (dofs[id].v - s.vFree);
+				loads[m].moment     = s.inertia * (dofs[id].w - s.wFree);
+			}
+			for (const Group& g : groups)
+				for (int side = 0; side < 2; ++side) {
+					const Body::id_t id = side == 0 ? g.id1 : g.id2;
+					if (solverIndex[id] != int(nb + k)) continue;
+					const int m = memberOf.at(id);
+					for (size_t j = g.first; j < g.first + g.count; ++j) {
+						const Point&   p      = points[j];
+						const Vector3r onBody = (side == 0 ? -1. : 1.) * (p.frame * p.r);
+						const Vector3r x      = f.body.centre + (side == 0 ? p.ra : p.rb);
+						loads[size_t(m)].force -= onBody;
+						loads[size_t(m)].moment -= (x - pos(id)).cross(onBody);
+					}
+				}
+			for (auto& l : loads) {
+				l.force  = toFrame * l.force;
+				l.moment = toFrame * l.moment;
+			}
+			std::vector<bcm::solver::InnerPoint> pts;
+			struct Cap {
+				Mat3 frame;
+				Real tension, shear;
+			};
+			std::vector<Cap> caps;
+			for (const InnerInterface& i : inner) {
+				if (i.fragment != k) continue;
+				const Mat3 frame = toFrame * frameOf(*i.geom);
+				for (size_t q = 0; q < i.geom->points1.size(); ++q) {
+					const Vector3r&                     x   = i.geom->points1[q];
+					const bcm::law::CohesivePoint       c   = cohesivePoint(*i.geom, *i.phys, q);
+					const bcm::law::InterfaceParameters par = parametersOf(*i.phys);
+					pts.push_back({ memberOf.at(i.id1), memberOf.at(i.id2), toFrame * (x - pos(i.id1)), toFrame * (x - pos(i.id2)), c.area });
+					caps.push_back({ frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h) });
+				}
+			}
+			auto& factor = factors[f.ids];
+			Real arm = 0;
+			for (const auto& p : pts) arm = std::max({ arm, p.ra.norm(), p.rb.norm() });
+			auto solved = [&](bool refactor) -> std::vector<Vec3> {
+				if (refactor || !factor) {
+					factor = std::make_shared<bcm::solver::InnerImpulses>();
+					if (!factor->factorize(int(f.ids.size()), pts)) return {};
+				}
+				std::vector<Vec3> rho = factor->solve(pts, loads);
+				// the factorised lever arms may have drifted from these (a free step in between): check H ρ
+				const auto back  = bcm::solver::loadsOf(int(f.ids.size()), pts, rho);
+				Real       scale = 0, error = 0;
+				for (size_t q = 0; q < pts.size(); ++q) scale = std::max(scale, 1e-3 * caps[q].tension);
+				for (size_t m = 0; m < loads.size(); ++m) scale = std::max({ scale, loads[m].force.norm(), loads[m].moment.norm() / arm });
+				for (size_t m = 0; m < loads.size(); ++m)
+					error = std::max({ error, (back[m].force - loads[m].force).norm(), (back[m].moment - loads[m].moment).norm() / arm });
+				return error <= 1e-9 * scale ? rho : std::vector<Vec3>();
+			};
+			std::vector<Vec3> rho = factor && factor->members() == int(f.ids.size()) ? solved(false) : std::vector<Vec3>();
+			if (rho.empty()) rho = solved(true);
+			bool inside = !rho.empty();
+			std::vector<Vec3> local(pts.size());
+			for (size_t q = 0; inside && q < pts.size(); ++q) {
+				local[q] = caps[q].frame.transpose() * rho[q];
+				inside   = !bcm::law::atTensionCap(local[q], caps[q].tension) && !bcm::law::atShearCap(local[q], caps[q].shear);
+			}
+			if (!inside) {
+				refused.push_back(k);
+				continue;
+			}
+			kept[f.ids] = factor;
+			size_t q    = 0;
+			for (const InnerInterface& i : inner) {
+				if (i.fragment != k) continue;
+				i.phys->impulses.clear();
+				i.phys->impulseKeys.clear();
+				i.phys->olderImpulses.clear();
+				for (size_t j = 0; j < i.geom->points1.size(); ++j, ++q) {
+					i.phys->impulses.push_back(local[q]);
+					i.phys->impulseKeys.push_back(i.geom->keys[j]);
+				}
+			}
+		}
+		if (refused.empty()) factors = std::move(kept);
+		return refused;
+	}
 
 	// The stored impulses of the points with these keys, in their order; empty if one of them has none.
 	std::vector<Vector3r> impulsesFor(const CellContactPhys& phys, const std::vector<int>& keys)
@@ -196,6 +316,11 @@ void MoreauJeanSolver::action()
 	scene->forces.sync();
 	const auto nb = scene->bodies->size();
 	if (lastFailureIter.size() != nb) lastFailureIter.resize(nb, -1);
+	if (fragmentOf.size() != nb && (rigidIntact || rigidAfter > 0)) {
+		// the first step (or bodies added): the fragments, so that an intact particle is a rigid body from the start
+		updateFragments();
+		chooseRigidFragments();
+	}
 
 	// ---------------------------------------------------------------- free velocities
 	std::vector<BodyStep> steps(nb);
@@ -247,244 +372,267 @@ void MoreauJeanSolver::action()
 	// Each one is a body of the contact problem (index nb + k) standing for its cells, whose own entries are
 	// then fixed: points between a member and anything else act on the fragment, points inside it are dropped.
 	// chosen at the end of the last step, and kept for this one whatever rigidAfter says now: the geometry
-	// between their cells was not recomputed at its start
+	// between their cells was not recomputed at its start.  A checked one (rigidIntact) that its check refuses
+	// is freed and the step solved again from its free state.
 	if (rigidOf.size() != nb) rigidOf.assign(nb, -1);
-	std::vector<RigidFragment> rigid;
-	std::vector<int>           solverIndex(nb);
-	std::iota(solverIndex.begin(), solverIndex.end(), 0);
-	rigidCells = 0;
-	{
-		std::map<int, std::vector<Body::id_t>> members;
-		for (const auto& b : *scene->bodies) {
-			const int k = b && size_t(b->id) < rigidOf.size() ? rigidOf[b->id] : -1;
-			if (k >= 0 && steps[b->id].dynamic && b->state->blockedDOFs == 0) members[k].push_back(b->id); // else made non-dynamic since
+	const std::vector<BodyDofs> freeDofs   = dofs;
+	const StepEnergy            freeEnergy = E;
+	std::vector<RigidFragment>  rigid;
+	std::vector<int>            solverIndex(nb);
+	std::vector<Point>          points;
+	std::vector<Group>          groups;
+	std::vector<Vec3>           uFree; // local velocities at the free state, for the impulses' work
+	std::vector<InnerInterface> inner; // intact interfaces inside checked rigid fragments
+	sweeps = 0;
+	for (;;) { // once, or again without the rigid fragments a check refused
+		dofs = freeDofs;
+		E    = freeEnergy;
+		rigid.clear();
+		points.clear();
+		groups.clear();
+		uFree.clear();
+		inner.clear();
+		std::iota(solverIndex.begin(), solverIndex.end(), 0);
+		rigidCells = 0;
+		{
+			std::map<int, std::vector<Body::id_t>> members;
+			for (const auto& b : *scene->bodies) {
+				const int k = b && size_t(b->id) < rigidOf.size() ? rigidOf[b->id] : -1;
+				if (k >= 0 && steps[b->id].dynamic && b->state->blockedDOFs == 0) members[k].push_back(b->id); // else made non-dynamic since
+			}
+			for (auto& [k, ids] : members) {
+				rigid.emplace_back();
+				rigid.back().ids     = std::move(ids);
+				rigid.back().checked = size_t(k) < rigidIsChecked.size() && rigidIsChecked[size_t(k)];
+			}
 		}
-		for (auto& [k, ids] : members) {
-			rigid.emplace_back();
-			rigid.back().ids = std::move(ids);
+		for (size_t k = 0; k < rigid.size(); ++k) {
+			RigidFragment&                  f = rigid[k];
+			std::vector<bcm::solver::Twist> free, start;
+			for (Body::id_t id : f.ids) {
+				const BodyStep& s = steps[id];
+				f.members.push_back({ s.mass, (*scene->bodies)[id]->state->pos, s.inertia });
+				free.push_back({ s.vFree, s.wFree });
+				start.push_back({ s.v0, s.w0 });
+				dofs[id].invMass.setZero();
+				dofs[id].invInertia.setZero();
+				dofs[id].fixed  = true;
+				solverIndex[id] = int(nb + k);
+			}
+			f.body                         = bcm::solver::combine(f.members);
+			f.start                        = bcm::solver::rigidMotion(f.body, f.members, start);
+			const bcm::solver::Twist motion = bcm::solver::rigidMotion(f.body, f.members, free);
+			// the cells' relative motion stops: the impulses inside the fragment take that energy
+			E.collisionCells += bcm::solver::kineticEnergy(f.members, free) - bcm::solver::kineticEnergy(f.body, motion);
+			BodyDofs d;
+			d.v          = motion.v;
+			d.w          = motion.w;
+			d.invMass    = Vec3::Constant(1 / f.body.mass);
+			d.invInertia = f.body.inertia.inverse();
+			dofs.push_back(d);
+			rigidCells += int(f.ids.size());
 		}
-	}
-	for (size_t k = 0; k < rigid.size(); ++k) {
-		RigidFragment&                  f = rigid[k];
-		std::vector<bcm::solver::Twist> free, start;
-		for (Body::id_t id : f.ids) {
-			const BodyStep& s = steps[id];
-			f.members.push_back({ s.mass, (*scene->bodies)[id]->state->pos, s.inertia });
-			free.push_back({ s.vFree, s.wFree });
-			start.push_back({ s.v0, s.w0 });
-			dofs[id].invMass.setZero();
-			dofs[id].invInertia.setZero();
-			dofs[id].fixed  = true;
-			solverIndex[id] = int(nb + k);
-		}
-		f.body                         = bcm::solver::combine(f.members);
-		f.start                        = bcm::solver::rigidMotion(f.body, f.members, start);
-		const bcm::solver::Twist motion = bcm::solver::rigidMotion(f.body, f.members, free);
-		// the cells' relative motion stops: the impulses inside the fragment take that energy
-		E.collisionCells += bcm::solver::kineticEnergy(f.members, free) - bcm::solver::kineticEnergy(f.body, motion);
-		BodyDofs d;
-		d.v          = motion.v;
-		d.w          = motion.w;
-		d.invMass    = Vec3::Constant(1 / f.body.mass);
-		d.invInertia = f.body.inertia.inverse();
-		dofs.push_back(d);
-		rigidCells += int(f.ids.size());
-	}
-	auto centreOf = [&](int i) -> Vector3r { return size_t(i) < nb ? (*scene->bodies)[i]->state->pos : rigid[size_t(i) - nb].body.centre; };
-	auto startVelocity = [&](int i, const Vector3r& arm) -> Vector3r {
-		if (size_t(i) < nb) return steps[i].v0 + steps[i].w0.cross(arm);
-		const bcm::solver::Twist& t = rigid[size_t(i) - nb].start;
-		return t.v + t.w.cross(arm);
-	};
+		auto centreOf = [&](int i) -> Vector3r { return size_t(i) < nb ? (*scene->bodies)[i]->state->pos : rigid[size_t(i) - nb].body.centre; };
+		auto startVelocity = [&](int i, const Vector3r& arm) -> Vector3r {
+			if (size_t(i) < nb) return steps[i].v0 + steps[i].w0.cross(arm);
+			const bcm::solver::Twist& t = rigid[size_t(i) - nb].start;
+			return t.v + t.w.cross(arm);
+		};
 
-	// ---------------------------------------------------------------- contact points
-	std::vector<Point> points;
-	std::vector<Group> groups;
-	std::vector<Vec3>  uFree; // local velocities at the free state, for the impulses' work
-	auto               bodyState = [&](Body::id_t id) -> const State& { return *(*scene->bodies)[id]->state; };
-	// The container's order depends on the (parallel) collider: sort, so that results are reproducible bit for bit.
-	std::vector<shared_ptr<Interaction>> interactions;
-	for (const auto& I : *scene->interactions)
-		if (I->isReal()) interactions.push_back(I);
-	std::sort(interactions.begin(), interactions.end(), [](const shared_ptr<Interaction>& x, const shared_ptr<Interaction>& y) {
-		return std::make_pair(x->getId1(), x->getId2()) < std::make_pair(y->getId1(), y->getId2());
-	});
-	for (const auto& I : interactions) {
-		auto* geom = dynamic_cast<CellContactGeom*>(I->geom.get());
-		auto* phys = dynamic_cast<CellContactPhys*>(I->phys.get());
-		if (!geom || !phys || geom->points1.empty()) continue;
-		const Body::id_t a = I->getId1(), b = I->getId2();
-		if (!steps[a].dynamic && !steps[b].dynamic) continue;
-		const int sa = solverIndex[a], sb = solverIndex[b];
-		if (sa == sb) continue; // inside a rigid fragment
-		auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
-		if (bonded && bonded->failed) bonded = nullptr;
-		Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
-		if (bonded && bonded->openings.size() != geom->points1.size()) {
-			bonded->openings.assign(geom->points1.size(), 0);
-			bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
-			bonded->failedPoints.assign(geom->points1.size(), 0);
-			bonded->pointWork.assign(geom->points1.size(), 0);
-		}
-		std::map<int, Vector3r> previous, older;
-		const bool              extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
-		if (warmStart)
-			for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) {
-				previous[phys->impulseKeys[k]] = phys->impulses[k];
-				if (extrapolate) older[phys->impulseKeys[k]] = phys->olderImpulses[k];
+		// ---------------------------------------------------------------- contact points
+		// The container's order depends on the (parallel) collider: sort, so that results are reproducible bit for bit.
+		std::vector<shared_ptr<Interaction>> interactions;
+		for (const auto& I : *scene->interactions)
+			if (I->isReal()) interactions.push_back(I);
+		std::sort(interactions.begin(), interactions.end(), [](const shared_ptr<Interaction>& x, const shared_ptr<Interaction>& y) {
+			return std::make_pair(x->getId1(), x->getId2()) < std::make_pair(y->getId1(), y->getId2());
+		});
+		for (const auto& I : interactions) {
+			auto* geom = dynamic_cast<CellContactGeom*>(I->geom.get());
+			auto* phys = dynamic_cast<CellContactPhys*>(I->phys.get());
+			if (!geom || !phys || geom->points1.empty()) continue;
+			const Body::id_t a = I->getId1(), b = I->getId2();
+			if (!steps[a].dynamic && !steps[b].dynamic) continue;
+			const int sa = solverIndex[a], sb = solverIndex[b];
+			auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
+			if (bonded && bonded->failed) bonded = nullptr;
+			if (sa == sb) { // inside a rigid fragment
+				if (bonded && size_t(sa) >= nb && rigid[size_t(sa) - nb].checked) inner.push_back({ size_t(sa) - nb, geom, bonded, a, b });
+				continue;
 			}
-		const Mat3 frame = frameOf(*geom);
-		for (size_t k = 0; k < geom->points1.size(); ++k) {
-			Point p;
-			p.a     = sa;
-			p.b     = sb;
-			p.ra    = geom->points1[k] - centreOf(sa);
-			p.rb    = geom->points2[k] - centreOf(sb);
-			p.frame = frame;
-			// a failed point of a still intact interface (per-point failure) is a contact like any other
-			const bool cohesive = bonded && !bonded->failedPoints[k];
-			p.law               = cohesive ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
-			bcm::solver::computeDelassus(dofs, p);
-			if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
-			const Vec3 uf = bcm::solver::localVelocity(dofs, p);
-			// velocity before the free step, with the same lever arms
-			const Vec3 um = frame.transpose() * (startVelocity(sb, p.rb) - startVelocity(sa, p.ra));
-			auto       it = previous.find(geom->keys[k]);
-			p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
-			if (cohesive) {
-				const bcm::law::CohesivePoint       q   = cohesivePoint(*geom, *bonded, k);
-				const bcm::law::InterfaceParameters par = parametersOf(*bonded);
-				p.tensionCap = bcm::law::tensionCap(par, q, h);
-				p.shearCap   = bcm::law::shearCap(par, q, h);
-				p.mu         = 0;
-				p.shift      = bcm::law::cohesiveShift(q, h, readingOf(*bonded));
-				// intact points only: a contact's impulse rises and falls within a collision, and past the peak the
-				// extrapolation would start NLGS far above the solution; an intact point's stays within its caps
-				auto was = older.find(geom->keys[k]);
-				if (it != previous.end() && was != older.end())
-					p.r = bcm::solver::projectOnCaps(Vec3(2 * it->second - was->second), bcm::solver::capsOf(p, 0));
-			} else {
-				const Real gap = geom->gap(k);
-				if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);
-				// a point whose gap cannot close within this step needs no unknown
-				const Real reach = h * (uf.norm() + um.norm()) * 2;
-				if (gap > reach) continue;
-				p.mu         = phys->mu;
-				p.tensionCap = p.shearCap = 0;
-				p.shift      = bcm::law::contactShift(gap, um, phys->en, phys->et, h);
-				// a tensile warm start (interface just failed) is outside the cone
-				if (p.r[0] <= 0) p.r.setZero();
-				else if (p.r.tail<2>().norm() > p.mu * p.r[0]) p.r.tail<2>() *= p.mu * p.r[0] / p.r.tail<2>().norm();
+			Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
+			if (bonded && bonded->openings.size() != geom->points1.size()) {
+				bonded->openings.assign(geom->points1.size(), 0);
+				bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
+				bonded->failedPoints.assign(geom->points1.size(), 0);
+				bonded->pointWork.assign(geom->points1.size(), 0);
 			}
-			p.uRef = uf;
-			points.push_back(p);
-			uFree.push_back(uf);
-			grp.keys.push_back(geom->keys[k]);
+			std::map<int, Vector3r> previous, older;
+			const bool              extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
+			if (warmStart)
+				for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) {
+					previous[phys->impulseKeys[k]] = phys->impulses[k];
+					if (extrapolate) older[phys->impulseKeys[k]] = phys->olderImpulses[k];
+				}
+			const Mat3 frame = frameOf(*geom);
+			for (size_t k = 0; k < geom->points1.size(); ++k) {
+				Point p;
+				p.a     = sa;
+				p.b     = sb;
+				p.ra    = geom->points1[k] - centreOf(sa);
+				p.rb    = geom->points2[k] - centreOf(sb);
+				p.frame = frame;
+				// a failed point of a still intact interface (per-point failure) is a contact like any other
+				const bool cohesive = bonded && !bonded->failedPoints[k];
+				p.law               = cohesive ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
+				bcm::solver::computeDelassus(dofs, p);
+				if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
+				const Vec3 uf = bcm::solver::localVelocity(dofs, p);
+				// velocity before the free step, with the same lever arms
+				const Vec3 um = frame.transpose() * (startVelocity(sb, p.rb) - startVelocity(sa, p.ra));
+				auto       it = previous.find(geom->keys[k]);
+				p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
+				if (cohesive) {
+					const bcm::law::CohesivePoint       q   = cohesivePoint(*geom, *bonded, k);
+					const bcm::law::InterfaceParameters par = parametersOf(*bonded);
+					p.tensionCap = bcm::law::tensionCap(par, q, h);
+					p.shearCap   = bcm::law::shearCap(par, q, h);
+					p.mu         = 0;
+					p.shift      = bcm::law::cohesiveShift(q, h, readingOf(*bonded));
+					// intact points only: a contact's impulse rises and falls within a collision, and past the peak the
+					// extrapolation would start NLGS far above the solution; an intact point's stays within its caps
+					auto was = older.find(geom->keys[k]);
+					if (it != previous.end() && was != older.end())
+						p.r = bcm::solver::projectOnCaps(Vec3(2 * it->second - was->second), bcm::solver::capsOf(p, 0));
+				} else {
+					const Real gap = geom->gap(k);
+					if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);
+					// a point whose gap cannot close within this step needs no unknown
+					const Real reach = h * (uf.norm() + um.norm()) * 2;
+					if (gap > reach) continue;
+					p.mu         = phys->mu;
+					p.tensionCap = p.shearCap = 0;
+					p.shift      = bcm::law::contactShift(gap, um, phys->en, phys->et, h);
+					// a tensile warm start (interface just failed) is outside the cone
+					if (p.r[0] <= 0) p.r.setZero();
+					else if (p.r.tail<2>().norm() > p.mu * p.r[0]) p.r.tail<2>() *= p.mu * p.r[0] / p.r.tail<2>().norm();
+				}
+				p.uRef = uf;
+				points.push_back(p);
+				uFree.push_back(uf);
+				grp.keys.push_back(geom->keys[k]);
+			}
+			grp.count = points.size() - grp.first;
+			groups.push_back(std::move(grp));
 		}
-		grp.count = points.size() - grp.first;
-		groups.push_back(std::move(grp));
-	}
 
-	// ---------------------------------------------------------------- NLGS
-	bcm::solver::Settings set;
-	set.tolerance  = tolerance;
-	set.maxSweeps  = maxSweeps;
-	set.relaxation = relaxation;
-	set.andersonDepth = andersonDepth;
-	set.checkEvery    = checkEvery;
-	set.measure    = convergence == "impulse" ? bcm::solver::Measure::Impulse : bcm::solver::Measure::Velocity;
-	{
-		Real fastest = 0;
-		for (const auto& b : *scene->bodies)
-			if (b && steps[b->id].dynamic) fastest = std::max(fastest, steps[b->id].vFree.norm());
-		set.velocityFloor = 1e-9 * fastest;
-	}
-	set.order      = sweepOrder == "forward" ? bcm::solver::SweepOrder::Forward
-	                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
-	set.seed       = unsigned(scene->iter);
-	const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
-	if (domains > 1) {
-		// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
-		std::vector<Real> weight(dofs.size(), 0);
-		for (const Point& p : points) {
-			weight[p.a] += 0.5;
-			weight[p.b] += 0.5;
+		// ---------------------------------------------------------------- NLGS
+		bcm::solver::Settings set;
+		set.tolerance  = tolerance;
+		set.maxSweeps  = maxSweeps;
+		set.relaxation = relaxation;
+		set.andersonDepth = andersonDepth;
+		set.checkEvery    = checkEvery;
+		set.measure    = convergence == "impulse" ? bcm::solver::Measure::Impulse : bcm::solver::Measure::Velocity;
+		{
+			Real fastest = 0;
+			for (const auto& b : *scene->bodies)
+				if (b && steps[b->id].dynamic) fastest = std::max(fastest, steps[b->id].vFree.norm());
+			set.velocityFloor = 1e-9 * fastest;
 		}
-		std::vector<std::pair<Real, int>> moving;
-		Real                              total = 0;
-		for (size_t i = 0; i < dofs.size(); ++i)
-			if (!dofs[i].fixed && weight[i] > 0) {
-				moving.push_back({ centreOf(int(i)).dot(up), int(i) });
-				total += weight[i];
+		set.order      = sweepOrder == "forward" ? bcm::solver::SweepOrder::Forward
+		                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
+		set.seed       = unsigned(scene->iter);
+		const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
+		if (domains > 1) {
+			// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
+			std::vector<Real> weight(dofs.size(), 0);
+			for (const Point& p : points) {
+				weight[p.a] += 0.5;
+				weight[p.b] += 0.5;
 			}
-		std::sort(moving.begin(), moving.end());
-		set.bodyDomain.assign(dofs.size(), -1);
-		Real below = 0;
-		for (const auto& [height, id] : moving) {
-			set.bodyDomain[id] = std::min(domains - 1, int(domains * (below + 0.5 * weight[id]) / total));
-			below += weight[id];
+			std::vector<std::pair<Real, int>> moving;
+			Real                              total = 0;
+			for (size_t i = 0; i < dofs.size(); ++i)
+				if (!dofs[i].fixed && weight[i] > 0) {
+					moving.push_back({ centreOf(int(i)).dot(up), int(i) });
+					total += weight[i];
+				}
+			std::sort(moving.begin(), moving.end());
+			set.bodyDomain.assign(dofs.size(), -1);
+			Real below = 0;
+			for (const auto& [height, id] : moving) {
+				set.bodyDomain[id] = std::min(domains - 1, int(domains * (below + 0.5 * weight[id]) / total));
+				below += weight[id];
+			}
+			set.domains = domains;
+			set.threads = threads > 0 ? threads : availableThreads();
 		}
-		set.domains = domains;
-		set.threads = threads > 0 ? threads : availableThreads();
-	}
-	if (sweepFrom != "stored") {
-		// sweep from the supports upwards: the load path then carries information through the cluster
-		// in the first sweeps instead of one cell per sweep
-		std::vector<Real> height(points.size());
-		for (size_t k = 0; k < points.size(); ++k) height[k] = (centreOf(points[k].a) + points[k].ra).dot(up);
-		set.baseOrder.resize(points.size());
-		std::iota(set.baseOrder.begin(), set.baseOrder.end(), 0);
-		std::stable_sort(set.baseOrder.begin(), set.baseOrder.end(), [&](size_t x, size_t y) { return height[x] < height[y]; });
-	}
-	const auto          t0 = std::chrono::steady_clock::now();
-	bcm::solver::Report rep, fallback;
-	bool                fellBack = false;
-	if (solver == "newton") {
-		if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
-		bcm::solver::NewtonSettings ns;
-		ns.tolerance = tolerance;
-		// The smallest velocity a step has to resolve: what gravity adds in one step (resting contacts correct
-		// exactly that), else the NLGS floor.  Below it the residual would be judged against round-off: an
-		// intact fragment in flight has zero free relative velocities at its points.
-		ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
-		ns.rho           = newtonRho;
-		ns.maxIterations = maxIterations;
-		const std::vector<BodyDofs> free      = dofs;
-		std::vector<Vec3>           warmStart(points.size());
-		for (size_t k = 0; k < points.size(); ++k) warmStart[k] = points[k].r;
-		rep = newton->solve(dofs, points, ns);
-		if (!rep.converged) { // NLGS from the same start: slow where Newton is fast, but it always ends admissible
-			for (size_t k = 0; k < points.size(); ++k) points[k].r = warmStart[k];
-			dofs     = free;
-			fallback = bcm::solver::solve(dofs, points, set);
-			fellBack = true;
+		if (sweepFrom != "stored") {
+			// sweep from the supports upwards: the load path then carries information through the cluster
+			// in the first sweeps instead of one cell per sweep
+			std::vector<Real> height(points.size());
+			for (size_t k = 0; k < points.size(); ++k) height[k] = (centreOf(points[k].a) + points[k].ra).dot(up);
+			set.baseOrder.resize(points.size());
+			std::iota(set.baseOrder.begin(), set.baseOrder.end(), 0);
+			std::stable_sort(set.baseOrder.begin(), set.baseOrder.end(), [&](size_t x, size_t y) { return height[x] < height[y]; });
 		}
-	} else fallback = bcm::solver::solve(dofs, points, set);
-	solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-	const bool nlgsDecides = solver == "nlgs" || fellBack;
-	newtonIterations       = rep.sweeps;
-	outerIterations        = rep.outer;
-	totalNewtonIterations += rep.sweeps;
-	totalFactorizations += rep.factorizations;
-	totalLinearIterations += rep.linearIterations;
-	if (fellBack) ++fallbackSteps;
-	sweeps    = fallback.sweeps;
-	residual  = nlgsDecides ? fallback.residual : rep.residual;
-	converged = nlgsDecides ? fallback.converged : rep.converged;
-	totalSweeps += fallback.sweeps;
-	totalUpdates += rep.updates + fallback.updates;
+		const auto          t0 = std::chrono::steady_clock::now();
+		bcm::solver::Report rep, fallback;
+		bool                fellBack = false;
+		if (solver == "newton") {
+			if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
+			bcm::solver::NewtonSettings ns;
+			ns.tolerance = tolerance;
+			// The smallest velocity a step has to resolve: what gravity adds in one step (resting contacts correct
+			// exactly that), else the NLGS floor.  Below it the residual would be judged against round-off: an
+			// intact fragment in flight has zero free relative velocities at its points.
+			ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
+			ns.rho           = newtonRho;
+			ns.maxIterations = maxIterations;
+			const std::vector<BodyDofs> free      = dofs;
+			std::vector<Vec3>           warmStart(points.size());
+			for (size_t k = 0; k < points.size(); ++k) warmStart[k] = points[k].r;
+			rep = newton->solve(dofs, points, ns);
+			if (!rep.converged) { // NLGS from the same start: slow where Newton is fast, but it always ends admissible
+				for (size_t k = 0; k < points.size(); ++k) points[k].r = warmStart[k];
+				dofs     = free;
+				fallback = bcm::solver::solve(dofs, points, set);
+				fellBack = true;
+			}
+		} else fallback = bcm::solver::solve(dofs, points, set);
+		solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+		const bool nlgsDecides = solver == "nlgs" || fellBack;
+		newtonIterations       = rep.sweeps;
+		outerIterations        = rep.outer;
+		totalNewtonIterations += rep.sweeps;
+		totalFactorizations += rep.factorizations;
+		totalLinearIterations += rep.linearIterations;
+		if (fellBack) ++fallbackSteps;
+		sweeps += fallback.sweeps;
+		residual  = nlgsDecides ? fallback.residual : rep.residual;
+		converged = nlgsDecides ? fallback.converged : rep.converged;
+		totalSweeps += fallback.sweeps;
+		totalUpdates += rep.updates + fallback.updates;
+		nPoints = int(points.size());
+		joiningPoints = fallback.joiningPoints;
+		for (size_t k = 0; k < rigid.size(); ++k) // the members' velocities in their fragment's motion
+			for (size_t m = 0; m < rigid[k].ids.size(); ++m) {
+				const bcm::solver::Twist t = bcm::solver::memberMotion(rigid[k].body, { dofs[nb + k].v, dofs[nb + k].w }, rigid[k].members[m].position);
+				dofs[rigid[k].ids[m]].v = t.v;
+				dofs[rigid[k].ids[m]].w = t.w;
+			}
+		const std::vector<size_t> refused = checkRigidFragments(rigid, inner, groups, points, dofs, steps, solverIndex, *scene->bodies, h, innerFactors, rigidChecks);
+		if (refused.empty()) break;
+		rigidRefused += long(refused.size());
+		for (size_t k : refused)
+			for (Body::id_t id : rigid[k].ids) rigidOf[id] = -1;
+	}
 	if (!converged) ++unconvergedSteps;
-	nPoints = int(points.size());
-	joiningPoints = fallback.joiningPoints;
-	for (size_t k = 0; k < rigid.size(); ++k) // the members' velocities in their fragment's motion
-		for (size_t m = 0; m < rigid[k].ids.size(); ++m) {
-			const bcm::solver::Twist t = bcm::solver::memberMotion(rigid[k].body, { dofs[nb + k].v, dofs[nb + k].w }, rigid[k].members[m].position);
-			dofs[rigid[k].ids[m]].v = t.v;
-			dofs[rigid[k].ids[m]].w = t.w;
-		}
 
 	// ---------------------------------------------------------------- laws' state, energy split
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
+	for (const InnerInterface& i : inner) nStuck += int(i.geom->points1.size());
 	nFailedLastStep                         = 0;
 	for (Group& g : groups) {
 		// the impulses being replaced, in the new points' order, for the next step's extrapolated warm start

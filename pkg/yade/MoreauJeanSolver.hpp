@@ -1,11 +1,14 @@
 // Moreau–Jean non-smooth contact dynamics for rigid cells (NSCD.md): replaces NewtonIntegrator.
 #pragma once
 #include <core/GlobalEngine.hpp>
+#include <map>
 #include <memory>
+#include <vector>
 #include <string>
 
 namespace bcm {
 namespace solver {
+	class InnerImpulses;
 	class ProximalNewton;
 }
 }
@@ -22,7 +25,9 @@ public:
 
 	void validate() const; // throws std::invalid_argument naming the first setting out of range
 	void updateFragments(); // fragmentOf from the intact interfaces
-	void chooseRigidFragments(); // rigidOf for the next step (all -1 unless rigidAfter > 0)
+	void chooseRigidFragments(); // rigidOf for the next step (all -1 unless rigidAfter > 0 or rigidIntact)
+	void chooseQuietFragments(); // rigidAfter's fragments
+	void chooseIntactFragments(); // rigidIntact's, among the others
 
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping
@@ -40,6 +45,10 @@ private:
 	};
 	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
+	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
+	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
+	std::vector<char>                                                  rigidIsChecked;
+	std::map<std::vector<int>, std::shared_ptr<bcm::solver::InnerImpulses>> innerFactors;
 
 public:
 	// clang-format off
@@ -84,6 +93,9 @@ public:
 		((int, threads, 0, Attr::triggerPostLoad, "Threads solving the :yref:`domains<MoreauJeanSolver.domains>` side by side; 0: OpenMP's setting (yade -jN), >= 0."))
 		((int, rigidAfter, 0, Attr::triggerPostLoad, "> 0: a fragment (cells joined by intact interfaces, at least two) none of whose cells has seen an interface or point fail for rigidAfter steps, once at least one has, moves as one rigid body: its momentum is kept, its inner contact problem is not solved, its intact interfaces can no longer fail, and the geometry between its cells is not recomputed (:yref:`Ig2_Polyhedra_Polyhedra_CellContactGeom`). The kinetic energy of its cells' relative motion when it becomes rigid is dissipated (collisionCells). An intact particle that never failed stays free. A cell wedged between two cells of another fragment (contact normals more than 120° apart) joins their fragments into one rigid body, or keeps both free. 0 (default): every cell moves on its own, >= 0."))
 		((Real, rigidWakeSpeed, 0.05, Attr::triggerPostLoad, "A rigid fragment (:yref:`rigidAfter<MoreauJeanSolver.rigidAfter>`) one of whose contacts with another body (a cell outside it, a plane) touches within the next step at a relative speed (normal and tangential) above this [m/s] moves on its own cells in that step (a collision can break a quiet fragment; a spinning one landing fails in shear), >= 0."))
+		((bool, rigidIntact, false, , "Solve an intact fragment (cells joined by intact interfaces, at least two, none failed inside it) whose points' laws have no shift — none has opened or slipped (Δ = 0), or the plastic reading — as one rigid body, then check it: the inner impulses of least weighted norm (Σ|ρ|²/s_α) that make every cell follow that motion must lie strictly inside their points' caps. Accepted, the rigid motion and those impulses are a solution of the full step (every inner point stuck inside its caps): the same model, solved on a few outer points. Refused (a collision or a load beyond some point's strength), the step is solved again with that fragment's cells free. Unlike :yref:`rigidAfter<MoreauJeanSolver.rigidAfter>` no approximation: it applies to a particle before and without fracture (resting, in flight, slow impacts). Counted in :yref:`rigidChecks<MoreauJeanSolver.rigidChecks>`, :yref:`rigidRefused<MoreauJeanSolver.rigidRefused>`."))
+		((long, rigidChecks, 0, Attr::readonly, "Rigid-body checks of intact fragments (:yref:`rigidIntact<MoreauJeanSolver.rigidIntact>`) since the engine was created."))
+		((long, rigidRefused, 0, Attr::readonly, "Checks refused (the step then solved again with those cells free) since the engine was created."))
 		((std::vector<int>, rigidOf, , Attr::readonly, "Rigid fragment of each body id in the last step (-1: moving on its own); see :yref:`rigidAfter<MoreauJeanSolver.rigidAfter>`."))
 		((int, rigidCells, 0, Attr::readonly, "Cells that moved in rigid fragments in the last step."))
 		((std::vector<int>, lastFailureIter, , Attr::readonly, "Iteration of the last failure of an interface or point of each body id (-1: none)."))

@@ -1,6 +1,7 @@
 // Which fragments move as one rigid body in the next step (MoreauJeanSolver.rigidAfter): the policy, kept
 // apart from the stepping that carries it out (MoreauJeanSolver.cpp).
 #include "CellContactGeom.hpp"
+#include "CellContactPhys.hpp"
 #include "MoreauJeanSolver.hpp"
 #include "common/DisjointSets.hpp"
 #include <core/Body.hpp>
@@ -17,7 +18,52 @@ void MoreauJeanSolver::chooseRigidFragments()
 {
 	const size_t nb = scene->bodies->size();
 	rigidOf.assign(nb, -1);
-	if (rigidAfter <= 0 || fragmentOf.size() != nb) return;
+	rigidIsChecked.clear();
+	if (fragmentOf.size() != nb) return;
+	if (rigidAfter > 0) chooseQuietFragments();
+	if (rigidIntact) chooseIntactFragments();
+}
+
+void MoreauJeanSolver::chooseIntactFragments()
+{
+	const size_t nb     = scene->bodies->size();
+	const int    labels = fragmentOf.empty() ? 0 : *std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1;
+	std::vector<int>  cells(size_t(labels), 0);
+	std::vector<char> eligible(size_t(labels), 1);
+	for (const auto& b : *scene->bodies) {
+		if (!b || size_t(b->id) >= nb || fragmentOf[b->id] < 0) continue;
+		const size_t f = size_t(fragmentOf[b->id]);
+		++cells[f];
+		eligible[f] &= rigidOf[b->id] < 0 && b->isDynamic() && b->state->blockedDOFs == 0 && b->state->mass > 0;
+	}
+	// every interface inside must be intact with unshifted laws: then a rigid motion keeps each point where its
+	// law has it stuck, and only the caps are left to check
+	for (const auto& I : *scene->interactions) {
+		const auto* phys = dynamic_cast<const BondedInterfacePhys*>(I->phys.get());
+		if (!I->isReal() || !phys) continue;
+		const Body::id_t a = I->getId1(), b = I->getId2();
+		if (size_t(std::max(a, b)) >= nb || fragmentOf[a] < 0 || fragmentOf[a] != fragmentOf[b]) continue;
+		bool unshifted = !phys->failed;
+		for (size_t k = 0; unshifted && k < phys->failedPoints.size(); ++k) unshifted = !phys->failedPoints[k];
+		if (!phys->plastic) {
+			for (Real d : phys->openings) unshifted &= d == 0;
+			for (const Vector2r& d : phys->slips) unshifted &= d.squaredNorm() == 0;
+		}
+		if (!unshifted) eligible[size_t(fragmentOf[a])] = 0;
+	}
+	std::vector<int> rank(size_t(labels), -1);
+	for (size_t f = 0; f < size_t(labels); ++f)
+		if (eligible[f] && cells[f] >= 2) {
+			rank[f] = int(rigidIsChecked.size());
+			rigidIsChecked.push_back(1);
+		}
+	for (size_t id = 0; id < nb; ++id)
+		if (fragmentOf[id] >= 0 && rank[size_t(fragmentOf[id])] >= 0) rigidOf[id] = rank[size_t(fragmentOf[id])];
+}
+
+void MoreauJeanSolver::chooseQuietFragments()
+{
+	const size_t nb = scene->bodies->size();
 	const int               labels = fragmentOf.empty() ? 0 : *std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1;
 	std::vector<int>        cells(size_t(labels), 0), latest(size_t(labels), -1);
 	std::vector<char>       movable(size_t(labels), 1);
@@ -88,6 +134,7 @@ void MoreauJeanSolver::chooseRigidFragments()
 			rank[r] = count++;
 	for (size_t id = 0; id < nb; ++id)
 		if (fragmentOf[id] >= 0) rigidOf[id] = rank[size_t(find(fragmentOf[id]))];
+	rigidIsChecked.assign(size_t(count), 0);
 }
 
 } // namespace yade

@@ -39,7 +39,9 @@ class ImpactSettings:
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
-    [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
+    (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
+    points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
@@ -81,6 +83,7 @@ class ImpactSettings:
     check_every: int = 1
     rigid_after: float = None
     rigid_wake_speed: float = None
+    rigid_intact: bool = False
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
@@ -125,6 +128,8 @@ class ImpactSettings:
         if c.rigid_after is not None:
             c.rigid_after = checks.non_negative("rigid_after", c.rigid_after)
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
+        if not isinstance(c.rigid_intact, bool):
+            raise TypeError("rigid_intact = %r: expected True or False" % (c.rigid_intact,))
         c.threads = checks.integer("threads", c.threads, 0, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
@@ -200,7 +205,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
                               andersonDepth=s.anderson, checkEvery=s.check_every, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
-                              rigidWakeSpeed=s.rigid_wake_speed)
+                              rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True
@@ -313,6 +318,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "point_updates_total": solver.totalUpdates,
         "unconverged_steps": solver.unconvergedSteps,
         "rigid_cells": solver.rigidCells,
+        "rigid_checks": solver.rigidChecks,
+        "rigid_refused": solver.rigidRefused,
         "max_penetration": solver.maxPenetration,
         "energy_closure_error": budget["closure_error"],
         "end_criterion": end,

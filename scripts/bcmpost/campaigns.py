@@ -34,7 +34,7 @@ OPTIONS = {
     "interface_points": ("ellipse", "vertices"), "psi": float, "mu": float, "mu_plane": float, "en": float, "et": float,
     "dt": float, "theta": float, "solver": ("newton", "nlgs"), "tol": float, "max_iterations": int, "newton_rho": float,
     "max_sweeps": int, "warm_start": bool, "warm_start_order": int,
-    "sweep_order": ("forward", "alternating", "random"), "domains": int, "threads": int, "relaxation": float, "anderson": int, "check_every": int, "rigid_after": float, "rigid_wake_speed": float,
+    "sweep_order": ("forward", "alternating", "random"), "domains": int, "threads": int, "relaxation": float, "anderson": int, "check_every": int, "rigid_after": float, "rigid_wake_speed": float, "rigid_intact": bool,
     "points_per_interface": int, "quiet": float, "window": float, "max_time": float, "end_time": float,
     "shape": ("icosahedron", "sphere"), "landing": ("random", "vertex", "edge", "face"),
 }

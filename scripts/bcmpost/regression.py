@@ -5,7 +5,7 @@ import math
 #: the inputs that define a reference run (the rest of a line is its outputs)
 REFERENCE_INPUTS = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "law", "failure",
                     "interface_points", "mu", "mu_plane", "en", "et", "dt", "theta", "tol", "max_sweeps", "warm_start", "warm_start_order",
-                    "sweep_order", "domains", "relaxation", "anderson", "check_every", "rigid_after", "rigid_wake_speed",
+                    "sweep_order", "domains", "relaxation", "anderson", "check_every", "rigid_after", "rigid_wake_speed", "rigid_intact",
                     "points_per_interface", "quiet", "window", "max_time", "shape")
 #: outputs compared, relative tolerance for reals; integers must match exactly
 COMPARED = ("W_k_plus", "W_f", "W_fracture_stored", "W_friction", "W_collision", "D_w", "eta", "e_k2", "N_failed", "N_f",

@@ -71,27 +71,30 @@ class Tessellations(unittest.TestCase):
 
 
 class LongRest(unittest.TestCase):
-    @unittest.skip("known out of range (README, Robustness): an intact 100-cell particle resting at tol 1e-6 keeps "
-                   "the NLGS at its sweep limit; 5,500 steps did not finish in 20 min. Resting without creep is "
-                   "checked by the short suite (failed heap, resting block)")
-    def test_an_intact_particle_rests_on_the_plane_without_drift(self):
+    def test_an_intact_particle_settles_and_rests_on_the_plane_without_drift(self):
+        # Placed on one of its vertices, the particle tips over and settles on a face within ~2,800 steps of
+        # 1e-5 s; then it must stay put.  Intact fragments as checked rigid bodies (rigidIntact): the same model
+        # (the short suite compares it with the free cells), solved on the plane's points only.  Without it NLGS
+        # stays at its 2000-sweep limit from step ~85 on (README, Benchmarks).
         O.reset()
         p = bcm.build_particle(n_cells=100, seed=2, orientation="random")
         bcm.scene.place_above_plane(p)
         bcm.scene.add_plane(0.0)
-        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000, rigidIntact=True)
         O.dt = 1e-5
         O.trackEnergy = True
-        for _ in range(500):
+        for _ in range(3000):
             O.step()
         pos = [np.array(O.bodies[i].state.pos) for i in p.cell_ids]
-        for _ in range(5000):
+        for _ in range(2500):
             O.step()
         drift = max(np.linalg.norm(np.array(O.bodies[i].state.pos) - x) for i, x in zip(p.cell_ids, pos))
         self.assertLess(drift, 1e-9 * p.diameter)
         budget = bcm.scene.energy_budget(0.0)
         self.assertLess(bcm.scene.kinetic_energy(), 1e-12 * abs(budget["gravWork"]) + 1e-30)
+        self.assertLess(budget["closure_error"], 1e-9, budget)
         self.assertEqual(O.engines[-1].nFailed, 0)
+        self.assertEqual(O.engines[-1].rigidCells, 100)
 
 
 if __name__ == "__main__":

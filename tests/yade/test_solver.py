@@ -500,6 +500,77 @@ class RigidFragments(unittest.TestCase):
         self.assertEqual(solver().rigidCells, 0)
 
 
+class IntactFragmentsAsRigidBodies(unittest.TestCase):
+    """rigidIntact: an intact fragment none of whose points opened or slipped is solved as one rigid body and kept
+    so only if the inner impulses that hold it together lie inside their caps; else the step is solved again free."""
+    a = 1e-3
+
+    def pair(self, F, steps, **solver_options):
+        # two free cubes bonded through x = a, pulled apart by ±F C s along the line through their centres from the
+        # second step on
+        O.reset()
+        mat = bcm.BondedCellMat(density=1000, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0)
+        p = bcm.build_cells([cube(self.a), cube(self.a, (self.a, 0, 0))], material=mat)
+        left, right = [O.bodies[i] for i in p.cell_ids]
+        s = p.interfaces[0].area
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-13, **solver_options)
+        O.dt = 1e-8
+        O.trackEnergy = True
+        O.step()
+        O.forces.setPermF(left.id, Vector3(-F * mat.Cn * s, 0, 0))
+        O.forces.setPermF(right.id, Vector3(F * mat.Cn * s, 0, 0))
+        for _ in range(steps - 1):
+            O.step()
+        I = O.interactions[left.id, right.id]
+        return mat, s, I, [tuple(b.state.pos) for b in (left, right)]
+
+    def test_a_pair_below_its_strength_moves_as_one_body_held_by_the_pull(self):
+        mat, s, I, pos = self.pair(0.9, 20, rigidIntact=True)
+        self.assertEqual((solver().rigidChecks, solver().rigidRefused, solver().rigidCells), (20, 0, 2))  # from the first step
+        self.assertFalse(any(I.phys.openings))
+        # the interface's points carry the pull, in tension, shared as their areas
+        self.assertAlmostEqual(sum(r[0] for r in I.phys.impulses) / (-0.9 * mat.Cn * s * O.dt), 1.0, delta=1e-9)
+        _, _, _, free = self.pair(0.9, 20)
+        for x, y in zip(pos, free):
+            self.assertLess((Vector3(*x) - Vector3(*y)).norm(), 1e-12 * self.a)
+
+    def test_a_pair_pulled_beyond_its_strength_opens_as_in_the_full_model(self):
+        _, _, I, pos = self.pair(1.5, 6, rigidIntact=True)
+        self.assertEqual((solver().rigidChecks, solver().rigidRefused), (2, 1))  # refused at the pull, then open: no longer eligible
+        openings = tuple(I.phys.openings)
+        self.assertGreater(min(openings), 0.0)
+        _, _, I, free = self.pair(1.5, 6)
+        self.assertEqual(openings, tuple(I.phys.openings))
+        self.assertEqual(pos, free)
+
+    def test_a_particle_resting_on_the_plane_moves_as_the_full_model(self):
+        def rest(rigid):
+            O.reset()
+            p = bcm.build_particle(n_cells=12, seed=1, orientation="random")
+            bcm.scene.place_above_plane(p)
+            bcm.scene.add_plane(0.0)
+            O.engines = bcm.scene.engines(tolerance=1e-8, max_sweeps=20000, rigidIntact=rigid)
+            O.dt = 1e-5
+            O.trackEnergy = True
+            start = [Vector3(O.bodies[i].state.pos) for i in p.cell_ids]
+            for _ in range(30):
+                O.step()
+            return p, start, [Vector3(O.bodies[i].state.pos) for i in p.cell_ids], bcm.scene.energy_budget(0.0)
+
+        p, start, pos, budget = rest(True)
+        self.assertEqual((solver().rigidChecks, solver().rigidRefused, solver().rigidCells), (30, 0, 12))
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+        _, _, free, _ = rest(False)
+        # it settles on the plane (moves), and as the full model does to the time discretisation: a rigid body's
+        # cells turn about its centre, free cells advance along their own velocities (a difference of order h)
+        moved = max((x - y).norm() for x, y in zip(pos, start))
+        self.assertGreater(moved, 1e-3 * p.diameter * 1e-3)
+        self.assertLess(max((x - y).norm() for x, y in zip(pos, free)), 1e-3 * moved)
+
+    def test_off_by_default(self):
+        self.assertFalse(bcm.MoreauJeanSolver().rigidIntact)
+
+
 class NewtonSolver(unittest.TestCase):
     """solver='newton' on the closed-form cases, and against NLGS on a bonded particle."""
 
