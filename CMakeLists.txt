@@ -116,6 +116,17 @@ target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
 # OpenMP: YADE is built with it (-fopenmp in its flags); NLGS sweeps in domains use it
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 target_link_libraries(bcm_core PUBLIC ${GMP_LIBRARY} ${MPFR_LIBRARY} OpenMP::OpenMP_CXX)
+# CHOLMOD (Debian's libsuitesparse-dev): the supernodal Cholesky of a rigid fragment's inner problem
+# (MoreauJeanSolver.rigidIntact); without it Eigen's simplicial LDLT, ~50x slower on 10,000 cells
+find_library(CHOLMOD_LIBRARY cholmod)
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+if(CHOLMOD_LIBRARY AND CHOLMOD_INCLUDE_DIR)
+  target_compile_definitions(bcm_core PUBLIC BCM_HAVE_CHOLMOD)
+  target_include_directories(bcm_core PUBLIC "${CHOLMOD_INCLUDE_DIR}")
+  target_link_libraries(bcm_core PUBLIC ${CHOLMOD_LIBRARY})
+else()
+  message(WARNING "yade-bcm: CHOLMOD not found (apt-get install libsuitesparse-dev): rigid fragments' checks use Eigen's slower LDLT")
+endif()
 # The local solves and sweeps are small fixed-size Eigen products: at YADE's -O2 they stay out-of-line
 # calls (and bind to libyade.so's copies through the PLT).  -O3 inlines them; hidden inline copies bind
 # locally.  Same arithmetic, measured in docs/benchmarks.md.

@@ -60,4 +60,6 @@ for n in args.cells:
                 n, case, "on" if warm else "off", "on" if rigid else "off", s.nPoints, sum(sweeps) / len(sweeps), max(sweeps),
                 1e9 * s.solveTime / max(s.totalUpdates, 1), 1e3 * wall / args.steps,
                 1e-6 * sum(e.execTime for e in loop) / args.steps, 1e-6 * s.execTime / args.steps, s.unconvergedSteps, s.rigidRefused))
+            if rigid:
+                print("       rigid checks %d, refused %d, inner factorisations %d" % (s.rigidChecks, s.rigidRefused, s.rigidFactorizations))
             sys.stdout.flush()

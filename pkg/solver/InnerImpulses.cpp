@@ -1,7 +1,29 @@
 #include "InnerImpulses.hpp"
+#ifdef BCM_HAVE_CHOLMOD
+#include <Eigen/CholmodSupport>
+#endif
 
 namespace bcm {
 namespace solver {
+
+#ifdef BCM_HAVE_CHOLMOD
+	struct InnerImpulses::Factor : Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
+		// CHOLMOD's estimate (smallest over largest diagonal of L, squared): a singular matrix can factorise
+		// with a round-off pivot
+		double reciprocalCondition() { return cholmod_rcond(m_cholmodFactor, &cholmod()); }
+	};
+#else
+	struct InnerImpulses::Factor : Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> {
+		double reciprocalCondition()
+		{
+			const auto d = vectorD();
+			return d.minCoeff() / d.cwiseAbs().maxCoeff();
+		}
+	};
+#endif
+
+	InnerImpulses::InnerImpulses()  = default;
+	InnerImpulses::~InnerImpulses() = default;
 
 	namespace {
 		// H_k's block for one side: the impulse's force and moment on that member, per unit impulse
@@ -34,11 +56,13 @@ namespace solver {
 		}
 		Eigen::SparseMatrix<double> A(n, n);
 		A.setFromTriplets(entries.begin(), entries.end());
-		ldlt_.compute(A);
-		if (ldlt_.info() != Eigen::Success) return false;
-		// a singular H W Hᵀ factorises with a zero (or round-off) pivot: not held together
-		const double largest = ldlt_.vectorD().cwiseAbs().maxCoeff();
-		if (!(ldlt_.vectorD().minCoeff() > 1e-13 * largest)) return false;
+		factor_ = std::make_unique<Factor>();
+		factor_->compute(A);
+		// a singular H W Hᵀ (members not held together) fails, or factorises with a round-off pivot
+		if (factor_->info() != Eigen::Success || !(factor_->reciprocalCondition() > 1e-13)) {
+			factor_.reset();
+			return false;
+		}
 		members_ = members;
 		return true;
 	}
@@ -50,7 +74,7 @@ namespace solver {
 			rhs.segment<3>(6 * (m - 1))     = loads[size_t(m)].force;
 			rhs.segment<3>(6 * (m - 1) + 3) = loads[size_t(m)].moment;
 		}
-		const Eigen::VectorXd z = ldlt_.solve(rhs);
+		const Eigen::VectorXd z = factor_->solve(rhs);
 		std::vector<Vec3>     impulses;
 		impulses.reserve(points.size());
 		for (const InnerPoint& p : points) {

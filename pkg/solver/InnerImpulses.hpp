@@ -5,6 +5,7 @@
 #include "ContactProblem.hpp"
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <memory>
 #include <vector>
 
 namespace bcm {
@@ -38,9 +39,15 @@ namespace solver {
 		int  members() const { return members_; }
 		std::vector<Vec3> solve(const std::vector<InnerPoint>& points, const std::vector<MemberLoad>& loads) const;
 
+		InnerImpulses();
+		~InnerImpulses();
+
 	private:
-		int                                                     members_ = 0;
-		Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>      ldlt_;
+		// CHOLMOD's supernodal Cholesky when built with it (a 10,000-cell particle: seconds, where Eigen's
+		// simplicial LDLᵀ takes minutes), else Eigen's
+		struct Factor;
+		int                     members_ = 0;
+		std::unique_ptr<Factor> factor_;
 	};
 
 	// The loads the impulses ρ put on the members (H ρ).

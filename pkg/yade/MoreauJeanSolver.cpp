@@ -192,7 +192,7 @@ namespace {
 	using InnerFactors = std::map<std::vector<int>, std::shared_ptr<bcm::solver::InnerImpulses>>;
 	std::vector<size_t> checkRigidFragments(const std::vector<RigidFragment>& rigid, const std::vector<InnerInterface>& inner, const std::vector<Group>& groups,
 	                                        const std::vector<Point>& points, const std::vector<BodyDofs>& dofs, const std::vector<BodyStep>& steps,
-	                                        const std::vector<int>& solverIndex, const BodyContainer& bodies, Real h, InnerFactors& factors, long& checks)
+	                                        const std::vector<int>& solverIndex, const BodyContainer& bodies, Real h, InnerFactors& factors, long& checks, long& factorizations)
 	{
 		const size_t        nb = steps.size();
 		std::vector<size_t> refused;
@@ -253,6 +253,7 @@ namespace {
 			auto solved = [&](bool refactor) -> std::vector<Vec3> {
 				if (refactor || !factor) {
 					factor = std::make_shared<bcm::solver::InnerImpulses>();
+					++factorizations;
 					if (!factor->factorize(int(f.ids.size()), pts)) return {};
 				}
 				std::vector<Vec3> rho = factor->solve(pts, loads);
@@ -622,7 +623,7 @@ void MoreauJeanSolver::action()
 				dofs[rigid[k].ids[m]].v = t.v;
 				dofs[rigid[k].ids[m]].w = t.w;
 			}
-		const std::vector<size_t> refused = checkRigidFragments(rigid, inner, groups, points, dofs, steps, solverIndex, *scene->bodies, h, innerFactors, rigidChecks);
+		const std::vector<size_t> refused = checkRigidFragments(rigid, inner, groups, points, dofs, steps, solverIndex, *scene->bodies, h, innerFactors, rigidChecks, rigidFactorizations);
 		if (refused.empty()) break;
 		rigidRefused += long(refused.size());
 		for (size_t k : refused)
