@@ -31,7 +31,7 @@ CONFIGS = {
     "rigid10us": ({"rigid_after": 1e-5}, "fragments whose cells saw no failure for 10 us move as rigid bodies"),
     "rigid20us": ({"rigid_after": 2e-5}, "the same after 20 us"),
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
-    "intact": ({"rigid_intact": True}, "intact fragments with no opened or slipped point solved as rigid bodies, checked against their caps"),
+    "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
 }
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -4,8 +4,8 @@ per step, for a bonded-cell particle resting on the plane and during an impact, 
     scripts/yade-bcm -n -x scripts/bench_solver.py [--cells 100 1000] [--steps 40] [--dt 2e-7] [--tol 1e-4]
                                                    [--rigid-intact off on] [--warm on off] [--cases rest impact]
 
---rigid-intact on: intact fragments solved as checked rigid bodies (MoreauJeanSolver.rigidIntact); a resting
-particle is then one body on the plane's points.
+--rigid-intact: off, every cell on its own (NLGS on all points); on (the solver's default), intact fragments solved
+as checked rigid bodies (MoreauJeanSolver.rigidIntact): a resting particle is one body on the plane's points.
 """
 import argparse
 import sys
@@ -24,7 +24,7 @@ parser.add_argument("--max-sweeps", type=int, default=1000)
 parser.add_argument("--velocity", type=float, default=6.0)
 parser.add_argument("--cases", nargs="+", default=["rest", "impact"], choices=["rest", "impact"])
 parser.add_argument("--warm", nargs="+", default=["on", "off"], choices=["on", "off"])
-parser.add_argument("--rigid-intact", nargs="+", default=["off"], choices=["on", "off"])
+parser.add_argument("--rigid-intact", nargs="+", default=["off", "on"], choices=["on", "off"])
 args = parser.parse_args(sys.argv[1:])
 
 

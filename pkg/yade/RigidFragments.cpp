@@ -43,7 +43,8 @@ void MoreauJeanSolver::chooseIntactFragments()
 		if (!I->isReal() || !phys) continue;
 		const Body::id_t a = I->getId1(), b = I->getId2();
 		if (size_t(std::max(a, b)) >= nb || fragmentOf[a] < 0 || fragmentOf[a] != fragmentOf[b]) continue;
-		bool unshifted = !phys->failed;
+		// (an interface with no fracture energy fails at its first decision, which a rigid one would never get)
+		bool unshifted = !phys->failed && phys->Gfn > 0 && phys->Gft > 0;
 		for (size_t k = 0; unshifted && k < phys->failedPoints.size(); ++k) unshifted = !phys->failedPoints[k];
 		if (!phys->plastic) {
 			for (Real d : phys->openings) unshifted &= d == 0;

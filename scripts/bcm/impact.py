@@ -83,7 +83,7 @@ class ImpactSettings:
     check_every: int = 1
     rigid_after: float = None
     rigid_wake_speed: float = None
-    rigid_intact: bool = False
+    rigid_intact: bool = True
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None

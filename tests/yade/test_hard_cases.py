@@ -86,8 +86,9 @@ class Materials(unittest.TestCase, Sane):
         self.assertSane(r, 8.0)
         self.assertEqual((r["N_failed"], r["N_f"]), (0, 1))
         # rigid: the cells keep their relative positions (no interface opens or slips)
-        self.assertLess(max(max(abs(x) for x in I.phys.openings) for I in O.interactions if I.isReal and hasattr(I.phys, "openings")
-                            and len(I.phys.openings)), 1e-12)
+        # (an interface that never left the rigid body, rigidIntact, has no law state: nothing opened)
+        self.assertLess(max([max(abs(x) for x in I.phys.openings) for I in O.interactions if I.isReal and hasattr(I.phys, "openings")
+                             and len(I.phys.openings)] + [0.0]), 1e-12)
 
     def test_no_and_huge_fracture_energy(self):
         weak = impact(velocity=6.0, Gfn=0.0, Gft=0.0, end_time=40 * DT)

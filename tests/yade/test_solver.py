@@ -6,6 +6,7 @@ from yade import O
 from yade.minieigenHP import Matrix3, Quaternion, Vector3
 
 import bcm
+from bcm.impact import ImpactSettings
 
 G = 9.81
 
@@ -492,7 +493,7 @@ class RigidFragments(unittest.TestCase):
         p = bcm.build_particle(n_cells=12, seed=1)
         bcm.scene.place_above_plane(p, gap=0.0)
         bcm.scene.add_plane(0.0)
-        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000, rigidAfter=1)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=2000, rigidAfter=1, rigidIntact=False)
         O.dt = 2e-7
         for _ in range(10):
             O.step()
@@ -567,8 +568,19 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
         self.assertGreater(moved, 1e-3 * p.diameter * 1e-3)
         self.assertLess(max((x - y).norm() for x, y in zip(pos, free)), 1e-3 * moved)
 
-    def test_off_by_default(self):
-        self.assertFalse(bcm.MoreauJeanSolver().rigidIntact)
+    def test_on_by_default(self):
+        self.assertTrue(bcm.MoreauJeanSolver().rigidIntact)
+        self.assertTrue(ImpactSettings().rigid_intact)
+
+    def test_an_interface_without_fracture_energy_still_fails_at_once(self):
+        # G_f = 0: its first decision breaks it, so its fragment must not start as a rigid body
+        O.reset()
+        p = bcm.build_particle(n_cells=12, seed=5, material=bcm.BondedCellMat(Gfn=0.0))
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0))
+        O.dt = 1e-7
+        O.step()
+        self.assertEqual(solver().nFailed, len(p.interfaces))
+        self.assertEqual(solver().rigidChecks, 0)
 
 
 class NewtonSolver(unittest.TestCase):
