@@ -39,7 +39,7 @@ def setup(n, speed, warm, rigid):
     return p
 
 
-print("%6s %8s %6s %6s %8s %10s %10s %12s %12s %10s %10s %8s %8s" % ("cells", "case", "warm", "rigid", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "detect ms", "solve ms", "unconv", "refused"))
+print("%6s %8s %6s %6s %8s %10s %10s %12s %12s %10s %10s %8s %8s %12s %12s" % ("cells", "case", "warm", "rigid", "points", "sweeps/st", "max sw", "ns/update", "ms/step", "detect ms", "solve ms", "unconv", "refused", "first ms", "later ms/st"))
 for n in args.cells:
     for case, speed in (("rest", 0.0), ("impact", args.velocity)):
         if case not in args.cases:
@@ -49,17 +49,19 @@ for n in args.cells:
             O.timingEnabled = True
             s = O.engines[-1]
             loop = [e for e in O.engines if type(e).__name__ in ("InteractionLoop", "InsertionSortCollider")]
-            sweeps = []
-            t0 = time.perf_counter()
+            sweeps, walls = [], []
             for _ in range(args.steps):
+                t0 = time.perf_counter()
                 O.step()
+                walls.append(time.perf_counter() - t0)
                 sweeps.append(s.sweeps)
-            wall = time.perf_counter() - t0
+            wall = sum(walls)
             # detection = collider + InteractionLoop (contact geometry); solve = MoreauJeanSolver
-            print("%6d %8s %6s %6s %8d %10.1f %10d %12.1f %12.2f %10.2f %10.2f %8d %8d" % (
+            print("%6d %8s %6s %6s %8d %10.1f %10d %12.1f %12.2f %10.2f %10.2f %8d %8d %12.2f %12.2f" % (
                 n, case, "on" if warm else "off", "on" if rigid else "off", s.nPoints, sum(sweeps) / len(sweeps), max(sweeps),
                 1e9 * s.solveTime / max(s.totalUpdates, 1), 1e3 * wall / args.steps,
-                1e-6 * sum(e.execTime for e in loop) / args.steps, 1e-6 * s.execTime / args.steps, s.unconvergedSteps, s.rigidRefused))
+                1e-6 * sum(e.execTime for e in loop) / args.steps, 1e-6 * s.execTime / args.steps, s.unconvergedSteps, s.rigidRefused,
+                1e3 * walls[0], 1e3 * sum(walls[1:]) / max(len(walls) - 1, 1)))
             if rigid:
                 print("       rigid checks %d, refused %d, inner factorisations %d" % (s.rigidChecks, s.rigidRefused, s.rigidFactorizations))
             sys.stdout.flush()
