@@ -8,6 +8,7 @@ namespace solver {
 
 #ifdef BCM_HAVE_CHOLMOD
 	struct InnerImpulses::Factor : Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
+		Factor() { cholmod().print = 0; } // a singular matrix is an answer here (refused), not a warning to print
 		// CHOLMOD's estimate (smallest over largest diagonal of L, squared): a singular matrix can factorise
 		// with a round-off pivot
 		double reciprocalCondition() { return cholmod_rcond(m_cholmodFactor, &cholmod()); }
