@@ -571,6 +571,8 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
     def test_on_by_default(self):
         self.assertTrue(bcm.MoreauJeanSolver().rigidIntact)
         self.assertTrue(ImpactSettings().rigid_intact)
+        with self.assertRaisesRegex(TypeError, "rigid_intact = 'yes': expected True or False"):
+            ImpactSettings(rigid_intact="yes").checked()
 
     def test_an_interface_without_fracture_energy_still_fails_at_once(self):
         # G_f = 0: its first decision breaks it, so its fragment must not start as a rigid body
