@@ -1,4 +1,4 @@
-"""The long hard-case suite (`scripts/test --hard`, ~15-20 min on 2 cores): full 100-cell impacts
+"""The long hard-case suite (`scripts/test --hard`, ~10 min on 2 cores): full 100-cell impacts
 with the quiet end criterion at high speeds, large steps and fixed landings, 1,000 cells, slivers,
 a long rest, and a bit-identical repeat of the default impact."""
 import json
