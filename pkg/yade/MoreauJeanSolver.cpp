@@ -197,12 +197,12 @@ namespace {
 		const size_t        nb = steps.size();
 		std::vector<size_t> refused;
 		InnerFactors        kept; // only the fragments still rigid keep their factorisation
+		std::vector<int>    memberOf(nb, -1); // body id -> its index among fragment k's members (only theirs are read)
 		for (size_t k = 0; k < rigid.size(); ++k) {
 			if (!rigid[k].checked) continue;
 			++checks;
 			const RigidFragment&        f = rigid[k];
-			std::map<Body::id_t, int>   memberOf;
-			for (size_t m = 0; m < f.ids.size(); ++m) memberOf[f.ids[m]] = int(m);
+			for (size_t m = 0; m < f.ids.size(); ++m) memberOf[size_t(f.ids[m])] = int(m);
 			const Mat3                  toFrame = bodies[f.ids[0]]->state->ori.toRotationMatrix().transpose();
 			auto                        pos     = [&](Body::id_t id) -> const Vector3r& { return bodies[id]->state->pos; };
 			// what the inner points must give each member
@@ -217,7 +217,7 @@ namespace {
 				for (int side = 0; side < 2; ++side) {
 					const Body::id_t id = side == 0 ? g.id1 : g.id2;
 					if (solverIndex[id] != int(nb + k)) continue;
-					const int m = memberOf.at(id);
+					const int m = memberOf[size_t(id)];
 					for (size_t j = g.first; j < g.first + g.count; ++j) {
 						const Point&   p      = points[j];
 						const Vector3r onBody = (side == 0 ? -1. : 1.) * (p.frame * p.r);
@@ -243,7 +243,7 @@ namespace {
 					const Vector3r&                     x   = i.geom->points1[q];
 					const bcm::law::CohesivePoint       c   = cohesivePoint(*i.geom, *i.phys, q);
 					const bcm::law::InterfaceParameters par = parametersOf(*i.phys);
-					pts.push_back({ memberOf.at(i.id1), memberOf.at(i.id2), toFrame * (x - pos(i.id1)), toFrame * (x - pos(i.id2)), c.area });
+					pts.push_back({ memberOf[size_t(i.id1)], memberOf[size_t(i.id2)], toFrame * (x - pos(i.id1)), toFrame * (x - pos(i.id2)), c.area });
 					caps.push_back({ frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h) });
 				}
 			}
