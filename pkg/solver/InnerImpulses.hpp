@@ -36,7 +36,6 @@ namespace solver {
 		// points across a cut)
 		bool factorize(int members, const std::vector<InnerPoint>& points);
 		bool factorized() const { return members_ > 0; }
-		int  members() const { return members_; }
 		std::vector<Vec3> solve(const std::vector<InnerPoint>& points, const std::vector<MemberLoad>& loads) const;
 
 		InnerImpulses();

@@ -238,11 +238,11 @@ namespace {
 			std::vector<Cap> caps;
 			for (const InnerInterface& i : inner) {
 				if (i.fragment != k) continue;
-				const Mat3 frame = toFrame * frameOf(*i.geom);
+				const Mat3                          frame = toFrame * frameOf(*i.geom);
+				const bcm::law::InterfaceParameters par   = parametersOf(*i.phys);
 				for (size_t q = 0; q < i.geom->points1.size(); ++q) {
-					const Vector3r&                     x   = i.geom->points1[q];
-					const bcm::law::CohesivePoint       c   = cohesivePoint(*i.geom, *i.phys, q);
-					const bcm::law::InterfaceParameters par = parametersOf(*i.phys);
+					const Vector3r&               x = i.geom->points1[q];
+					const bcm::law::CohesivePoint c = cohesivePoint(*i.geom, *i.phys, q);
 					pts.push_back({ memberOf[size_t(i.id1)], memberOf[size_t(i.id2)], toFrame * (x - pos(i.id1)), toFrame * (x - pos(i.id2)), c.area });
 					caps.push_back({ frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h) });
 				}
@@ -266,7 +266,7 @@ namespace {
 					error = std::max({ error, (back[m].force - loads[m].force).norm(), (back[m].moment - loads[m].moment).norm() / arm });
 				return error <= 1e-9 * scale ? rho : std::vector<Vec3>();
 			};
-			std::vector<Vec3> rho = factor && factor->members() == int(f.ids.size()) ? solved(false) : std::vector<Vec3>();
+			std::vector<Vec3> rho = factor && factor->factorized() ? solved(false) : std::vector<Vec3>();
 			if (rho.empty()) rho = solved(true);
 			bool inside = !rho.empty();
 			std::vector<Vec3> local(pts.size());

@@ -1,5 +1,5 @@
-// Which fragments move as one rigid body in the next step (MoreauJeanSolver.rigidAfter): the policy, kept
-// apart from the stepping that carries it out (MoreauJeanSolver.cpp).
+// Which fragments move as one rigid body in the next step (MoreauJeanSolver.rigidAfter, rigidIntact): the policy,
+// kept apart from the stepping that carries it out and checks it (MoreauJeanSolver.cpp).
 #include "CellContactGeom.hpp"
 #include "CellContactPhys.hpp"
 #include "MoreauJeanSolver.hpp"
