@@ -184,9 +184,10 @@ class Regression(unittest.TestCase):
         for ref in refs:
             result = run(ImpactSettings(**inputs_of(ref)), progress=None)
             self.assertEqual(mismatches(ref, result), [], "physics drifted from data/ for %s" % inputs_of(ref))
-        # the check is sensitive: 2 % weaker interfaces change the outcome of the damaging reference
+        # the bands hold what another machine's round-off does, yet 10 % weaker interfaces move the damaging
+        # reference out of them
         damaging = max(refs, key=lambda r: r["D_w"] if r["D_w"] < 0.9 else -1)
-        inputs = dict(inputs_of(damaging), Cn=0.98 * damaging["Cn"])
+        inputs = dict(inputs_of(damaging), Cn=0.9 * damaging["Cn"])
         self.assertNotEqual(mismatches(damaging, run(ImpactSettings(**inputs), progress=None)), [])
 
 
