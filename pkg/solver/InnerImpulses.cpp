@@ -50,7 +50,7 @@ namespace solver {
 			for (int i = 0; i < 2; ++i)
 				for (int j = 0; j < 2; ++j) {
 					if (ids[i] == 0 || ids[j] == 0) continue;
-					const Eigen::Matrix<double, 6, 6> block = p.weight * blocks[i] * blocks[j].transpose();
+					const Eigen::Matrix<double, 6, 6> block = blocks[i] * p.weight * blocks[j].transpose();
 					for (int r = 0; r < 6; ++r)
 						for (int c = 0; c < 6; ++c) entries.emplace_back(6 * (ids[i] - 1) + r, 6 * (ids[j] - 1) + c, block(r, c));
 				}

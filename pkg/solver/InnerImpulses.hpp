@@ -16,7 +16,8 @@ namespace solver {
 	struct InnerPoint {
 		int    a, b;
 		Vec3   ra, rb;
-		double weight; // the norm below counts |ρ|²/weight: a larger point takes a larger share
+		Mat3   weight; // symmetric, positive semi-definite: the norm below counts ρᵀ weight⁺ ρ, so a larger point takes
+		               // a larger share, and a direction weight maps to 0 is one the point cannot take (ρ has none of it)
 	};
 
 	// What a member needs from the inner points: force and moment about its centre (same frame).
@@ -25,7 +26,7 @@ namespace solver {
 		Vec3 moment = Vec3::Zero();
 	};
 
-	// The inner impulses ρ of least Σ|ρ_k|²/weight_k with H ρ = the members' loads.  Inner impulses add up to
+	// The inner impulses ρ of least Σ ρ_kᵀ weight_k⁺ ρ_k (ρ_k in the range of weight_k) with H ρ = the members' loads.  Inner impulses add up to
 	// zero force and moment, so the loads must too (they do when the fragment's own motion balances the
 	// outer impulses); member 0's balance then follows from the others' and its rows are left out.
 	// H W Hᵀ (6(n-1) unknowns) is factorised once and kept: the points' lever arms in the fragment's frame do not

@@ -110,12 +110,13 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
                 return size_t(std::max(id1, id2)) < label.size() && label[id1] >= 0 && label[id1] == label[id2];
 	};
 	// one rigid body: nothing moved between its cells (intact interfaces are updated all the same: cheap, and a
-	// checked fragment's check needs its points where they are)
-	const bool oneRigidBody = I->geom && solver && same(solver->rigidOf);
+	// checked fragment's check needs its points where they are; so are its cracks: the step may be solved again
+	// with its cells free, and the check reads their gaps)
+	const bool oneRigidBody = I->geom && solver && solver->inOneRigidFragment(id1, id2);
 	if (auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get())) {
 		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
 		if (phys && phys->failed) {
-			if (oneRigidBody) return true;
+			if (oneRigidBody && !solver->inOneCheckedFragment(id1, id2)) return true;
 			// a failed interface is an ordinary contact of its two cells; it stays an interaction (points may be none)
 			detect(a, b, st1, st2, *g, 1000);
 			return true;

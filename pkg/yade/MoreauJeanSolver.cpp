@@ -170,6 +170,16 @@ namespace {
 		Body::id_t           id1, id2;
 	};
 
+	// A failed interface inside a checked rigid fragment.  Its points are Signorini–Coulomb points whose gap the law
+	// does not push out (its shift is max(g, 0)/h, with restitution e_n min(u⁻_n, 0) added): at u = 0 an impulse 0 is
+	// their law, unless restitution makes the shift negative (the cells must part).
+	struct Crack {
+		size_t           fragment;
+		CellContactGeom* geom;
+		CellContactPhys* phys;
+		bool             still; // a rigid motion (u = 0) with r = 0 satisfies its law
+	};
+
 	// The law's view of point k of an intact interface.
 	bcm::law::CohesivePoint cohesivePoint(const CellContactGeom& geom, const BondedInterfacePhys& phys, size_t k)
 	{
@@ -190,7 +200,7 @@ namespace {
 	// it moves rigidly) must lie strictly inside every point's caps.  Returns the refused fragments; the accepted
 	// ones' interfaces keep those impulses (the warm start of a later free step).
 	using InnerFactors = std::map<std::vector<int>, std::shared_ptr<bcm::solver::InnerImpulses>>;
-	std::vector<size_t> checkRigidFragments(const std::vector<RigidFragment>& rigid, const std::vector<InnerInterface>& inner, const std::vector<Group>& groups,
+	std::vector<size_t> checkRigidFragments(const std::vector<RigidFragment>& rigid, const std::vector<InnerInterface>& inner, const std::vector<Crack>& cracks, const std::vector<Group>& groups,
 	                                        const std::vector<Point>& points, const std::vector<BodyDofs>& dofs, const std::vector<BodyStep>& steps,
 	                                        const std::vector<int>& solverIndex, const BodyContainer& bodies, Real h, InnerFactors& factors, long& checks, long& factorizations)
 	{
@@ -230,21 +240,42 @@ namespace {
 				l.force  = toFrame * l.force;
 				l.moment = toFrame * l.moment;
 			}
+			// A point that has opened or slipped (reversible reading) keeps its Δ under a rigid motion, so its law has
+			// it carry exactly its cap there, pulling back along -Δ: that part of its impulse is fixed, and only the
+			// rest (a closed normal, an unslipped tangent) is solved for and checked.
 			std::vector<bcm::solver::InnerPoint> pts;
+			std::vector<Vec3>                    fixed; // in the fragment's frame
 			struct Cap {
 				Mat3 frame;
 				Real tension, shear;
+				bool normalFree, tangentFree;
 			};
 			std::vector<Cap> caps;
 			for (const InnerInterface& i : inner) {
 				if (i.fragment != k) continue;
 				const Mat3                          frame = toFrame * frameOf(*i.geom);
 				const bcm::law::InterfaceParameters par   = parametersOf(*i.phys);
+				const bool                          shifted = readingOf(*i.phys) == bcm::law::Reading::Reversible;
 				for (size_t q = 0; q < i.geom->points1.size(); ++q) {
 					const Vector3r&               x = i.geom->points1[q];
 					const bcm::law::CohesivePoint c = cohesivePoint(*i.geom, *i.phys, q);
-					pts.push_back({ memberOf[size_t(i.id1)], memberOf[size_t(i.id2)], toFrame * (x - pos(i.id1)), toFrame * (x - pos(i.id2)), c.area });
-					caps.push_back({ frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h) });
+					Cap cap { frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h), !(shifted && c.opening > 0),
+						      !(shifted && c.slip.squaredNorm() > 0) };
+					Vec3 held = Vec3::Zero();
+					if (!cap.normalFree) held[0] = -cap.tension;
+					if (!cap.tangentFree) held.tail<2>() = -cap.shear * c.slip.normalized();
+					const Vec3 w(cap.normalFree ? c.area : 0., cap.tangentFree ? c.area : 0., cap.tangentFree ? c.area : 0.);
+					pts.push_back({ memberOf[size_t(i.id1)], memberOf[size_t(i.id2)], toFrame * (x - pos(i.id1)), toFrame * (x - pos(i.id2)),
+					                frame * w.asDiagonal() * frame.transpose() });
+					fixed.push_back(frame * held);
+					caps.push_back(cap);
+				}
+			}
+			{
+				const auto held = bcm::solver::loadsOf(int(f.ids.size()), pts, fixed);
+				for (size_t m = 0; m < loads.size(); ++m) {
+					loads[m].force -= held[m].force;
+					loads[m].moment -= held[m].moment;
 				}
 			}
 			auto& factor = factors[f.ids];
@@ -269,16 +300,24 @@ namespace {
 			std::vector<Vec3> rho = factor && factor->factorized() ? solved(false) : std::vector<Vec3>();
 			if (rho.empty()) rho = solved(true);
 			bool inside = !rho.empty();
+			for (const Crack& c : cracks) inside &= c.fragment != k || c.still;
 			std::vector<Vec3> local(pts.size());
 			for (size_t q = 0; inside && q < pts.size(); ++q) {
-				local[q] = caps[q].frame.transpose() * rho[q];
-				inside   = !bcm::law::atTensionCap(local[q], caps[q].tension) && !bcm::law::atShearCap(local[q], caps[q].shear);
+				local[q] = caps[q].frame.transpose() * (rho[q] + fixed[q]);
+				inside   = (!caps[q].normalFree || !bcm::law::atTensionCap(local[q], caps[q].tension))
+				         && (!caps[q].tangentFree || !bcm::law::atShearCap(local[q], caps[q].shear));
 			}
 			if (!inside) {
 				refused.push_back(k);
 				continue;
 			}
 			kept[f.ids] = factor;
+			for (const Crack& c : cracks)
+				if (c.fragment == k) {
+					c.phys->impulses.assign(c.geom->points1.size(), Vector3r::Zero());
+					c.phys->impulseKeys = c.geom->keys;
+					c.phys->olderImpulses.clear();
+				}
 			size_t q    = 0;
 			for (const InnerInterface& i : inner) {
 				if (i.fragment != k) continue;
@@ -320,6 +359,9 @@ void MoreauJeanSolver::action()
 	if (fragmentOf.size() != nb && (rigidIntact || rigidAfter > 0)) {
 		// the first step (or bodies added): the fragments, so that an intact particle is a rigid body from the start
 		updateFragments();
+		chooseRigidFragments();
+	} else if (!rigidOf.empty() && *std::max_element(rigidOf.begin(), rigidOf.end()) >= int(rigidIsChecked.size())) {
+		// a loaded scene: rigidOf was saved, which of its fragments are to be checked was not
 		chooseRigidFragments();
 	}
 
@@ -384,6 +426,7 @@ void MoreauJeanSolver::action()
 	std::vector<Group>          groups;
 	std::vector<Vec3>           uFree; // local velocities at the free state, for the impulses' work
 	std::vector<InnerInterface> inner; // intact interfaces inside checked rigid fragments
+	std::vector<Crack>          cracks; // and their failed ones
 	sweeps = 0;
 	for (;;) { // once, or again without the rigid fragments a check refused
 		dofs = freeDofs;
@@ -393,6 +436,7 @@ void MoreauJeanSolver::action()
 		groups.clear();
 		uFree.clear();
 		inner.clear();
+		cracks.clear();
 		std::iota(solverIndex.begin(), solverIndex.end(), 0);
 		rigidCells = 0;
 		{
@@ -457,17 +501,28 @@ void MoreauJeanSolver::action()
 			const int sa = solverIndex[a], sb = solverIndex[b];
 			auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
 			if (bonded && bonded->failed) bonded = nullptr;
-			if (sa == sb) { // inside a rigid fragment
-				if (bonded && size_t(sa) >= nb && rigid[size_t(sa) - nb].checked) inner.push_back({ size_t(sa) - nb, geom, bonded, a, b });
-				continue;
-			}
-			Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
-			if (bonded && bonded->openings.size() != geom->points1.size()) {
+			if (bonded && bonded->openings.size() != geom->points1.size()) { // a new interface: its points' state
 				bonded->openings.assign(geom->points1.size(), 0);
 				bonded->slips.assign(geom->points1.size(), Vector2r::Zero());
 				bonded->failedPoints.assign(geom->points1.size(), 0);
 				bonded->pointWork.assign(geom->points1.size(), 0);
 			}
+			if (sa == sb) { // inside a rigid fragment
+				if (size_t(sa) >= nb && rigid[size_t(sa) - nb].checked) {
+					if (bonded) inner.push_back({ size_t(sa) - nb, geom, bonded, a, b });
+					else { // a crack: still there if the law's shift at each point, gap and restitution, is >= 0
+						bool still = true;
+						for (size_t k = 0; still && k < geom->points1.size(); ++k) {
+							const Vector3r ua = steps[a].v0 + steps[a].w0.cross(geom->points1[k] - (*scene->bodies)[a]->state->pos);
+							const Vector3r ub = steps[b].v0 + steps[b].w0.cross(geom->points2[k] - (*scene->bodies)[b]->state->pos);
+							still = bcm::law::contactShift(geom->gap(k), frameOf(*geom).transpose() * (ub - ua), phys->en, phys->et, h)[0] >= 0;
+						}
+						cracks.push_back({ size_t(sa) - nb, geom, phys, still });
+					}
+				}
+				continue;
+			}
+			Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
 			std::map<int, Vector3r> previous, older;
 			const bool              extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
 			if (warmStart)
@@ -623,17 +678,27 @@ void MoreauJeanSolver::action()
 				dofs[rigid[k].ids[m]].v = t.v;
 				dofs[rigid[k].ids[m]].w = t.w;
 			}
-		const std::vector<size_t> refused = checkRigidFragments(rigid, inner, groups, points, dofs, steps, solverIndex, *scene->bodies, h, innerFactors, rigidChecks, rigidFactorizations);
+		const std::vector<size_t> refused = checkRigidFragments(rigid, inner, cracks, groups, points, dofs, steps, solverIndex, *scene->bodies, h, innerFactors, rigidChecks, rigidFactorizations);
 		if (refused.empty()) break;
 		rigidRefused += long(refused.size());
-		for (size_t k : refused)
+		for (size_t k : refused) {
 			for (Body::id_t id : rigid[k].ids) rigidOf[id] = -1;
+			Retry& retry = refusedFragments.emplace(rigid[k].ids, Retry { 0, 0 }).first->second;
+			retry.next   = scene->iter + std::min(1 << std::min(retry.refusals, 4), 16); // 1, 2, 4, 8, then every 16 steps
+			++retry.refusals;
+		}
 	}
+	for (const RigidFragment& f : rigid)
+		if (f.checked) refusedFragments.erase(f.ids);
 	if (!converged) ++unconvergedSteps;
 
 	// ---------------------------------------------------------------- laws' state, energy split
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
-	for (const InnerInterface& i : inner) nStuck += int(i.geom->points1.size());
+	for (const InnerInterface& i : inner)
+		for (size_t k = 0; k < i.geom->points1.size(); ++k) {
+			const bool held = !i.phys->plastic && bcm::law::atThreshold(cohesivePoint(*i.geom, *i.phys, k)); // kept at its cap
+			++(held ? nAtThreshold : nStuck);
+		}
 	nFailedLastStep                         = 0;
 	for (Group& g : groups) {
 		// the impulses being replaced, in the new points' order, for the next step's extrapolated warm start

@@ -1,6 +1,7 @@
 // Moreau–Jean non-smooth contact dynamics for rigid cells (NSCD.md): replaces NewtonIntegrator.
 #pragma once
 #include <core/GlobalEngine.hpp>
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <vector>
@@ -28,6 +29,16 @@ public:
 	void chooseRigidFragments(); // rigidOf for the next step (all -1 unless rigidAfter > 0 or rigidIntact)
 	void chooseQuietFragments(); // rigidAfter's fragments
 	void chooseIntactFragments(); // rigidIntact's, among the others
+	// whether bodies a and b move in one rigid fragment this step (chosen at the end of the last), and whether it is
+	// a checked one (rigidIntact), whose step may be solved again with its cells free
+	bool inOneRigidFragment(int a, int b) const
+	{
+		return size_t(std::max(a, b)) < rigidOf.size() && rigidOf[a] >= 0 && rigidOf[a] == rigidOf[b];
+	}
+	bool inOneCheckedFragment(int a, int b) const
+	{
+		return inOneRigidFragment(a, b) && size_t(rigidOf[a]) < rigidIsChecked.size() && rigidIsChecked[size_t(rigidOf[a])];
+	}
 
 private:
 	struct StepEnergy; // per-step work terms, filled while stepping
@@ -49,6 +60,13 @@ private:
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
 	std::vector<char>                                                  rigidIsChecked;
 	std::map<std::vector<int>, std::shared_ptr<bcm::solver::InnerImpulses>> innerFactors;
+	// rigidIntact: fragments (by their members' ids) whose check was refused, how many times in a row, and the first
+	// step to try again: a fragment in motion inside would otherwise cost a refused check at every step
+	struct Retry {
+		int  refusals;
+		long next;
+	};
+	std::map<std::vector<int>, Retry> refusedFragments;
 
 public:
 	// clang-format off
@@ -93,7 +111,7 @@ public:
 		((int, threads, 0, Attr::triggerPostLoad, "Threads solving the :yref:`domains<MoreauJeanSolver.domains>` side by side; 0: OpenMP's setting (yade -jN), >= 0."))
 		((int, rigidAfter, 0, Attr::triggerPostLoad, "> 0: a fragment (cells joined by intact interfaces, at least two) none of whose cells has seen an interface or point fail for rigidAfter steps, once at least one has, moves as one rigid body: its momentum is kept, its inner contact problem is not solved, its intact interfaces can no longer fail, and the contacts of failed interfaces between its cells are not recomputed (:yref:`Ig2_Polyhedra_Polyhedra_CellContactGeom`; intact interfaces' points are, cheaply). The kinetic energy of its cells' relative motion when it becomes rigid is dissipated (collisionCells). An intact particle that never failed stays free. A cell wedged between two cells of another fragment (contact normals more than 120° apart) joins their fragments into one rigid body, or keeps both free. 0 (default): every cell moves on its own, >= 0."))
 		((Real, rigidWakeSpeed, 0.05, Attr::triggerPostLoad, "A rigid fragment (:yref:`rigidAfter<MoreauJeanSolver.rigidAfter>`) one of whose contacts with another body (a cell outside it, a plane) touches within the next step at a relative speed (normal and tangential) above this [m/s] moves on its own cells in that step (a collision can break a quiet fragment; a spinning one landing fails in shear), >= 0."))
-		((bool, rigidIntact, true, , "Solve an intact fragment (cells joined by intact interfaces, at least two, none failed inside it, every one with G_fn, G_ft > 0) whose points' laws have no shift — none has opened or slipped (Δ = 0), or the plastic reading — as one rigid body, then check it: the inner impulses of least weighted norm (Σ|ρ|²/s_α) that make every cell follow that motion must lie strictly inside their points' caps. Accepted, the rigid motion and those impulses are a solution of the full step (every inner point stuck inside its caps): the same model, solved on a few outer points. Refused (a collision or a load beyond some point's strength), the step is solved again with that fragment's cells free. Unlike :yref:`rigidAfter<MoreauJeanSolver.rigidAfter>` no approximation: it applies to a particle before and without fracture (resting, in flight, very strong), not to fragments whose points opened (reversible reading). On by default; False: every cell on its own. Counted in :yref:`rigidChecks<MoreauJeanSolver.rigidChecks>`, :yref:`rigidRefused<MoreauJeanSolver.rigidRefused>`."))
+		((bool, rigidIntact, true, , "Solve an intact fragment (cells joined by intact interfaces, at least two, none failed inside it, every one with G_fn, G_ft > 0) as one rigid body, then check it. A rigid motion keeps every inner point's opening and slip Δ, so a point that has opened or slipped (reversible reading) carries exactly its cap there, pulling back along -Δ; the rest of the inner impulses (closed normals, unslipped tangents: all of them in the plastic reading), those of least weighted norm (Σ|ρ|²/s_α) that make every cell follow that motion, must lie strictly inside their caps. Accepted, the rigid motion and those impulses are a solution of the full step (every inner point's law holds with its Δ unchanged): the same model, solved on a few outer points. Refused (a collision, a load beyond some point's strength, cells moving inside the fragment), the step is solved again with that fragment's cells free; a fragment refused in a row is tried again after 1, 2, 4, 8, then every 16 steps. Unlike :yref:`rigidAfter<MoreauJeanSolver.rigidAfter>` no approximation: it applies to a particle before and without fracture (resting, in flight, very strong) and to the fragments after it. On by default; False: every cell on its own. Counted in :yref:`rigidChecks<MoreauJeanSolver.rigidChecks>`, :yref:`rigidRefused<MoreauJeanSolver.rigidRefused>`."))
 		((long, rigidChecks, 0, Attr::readonly, "Rigid-body checks of intact fragments (:yref:`rigidIntact<MoreauJeanSolver.rigidIntact>`) since the engine was created."))
 		((long, rigidRefused, 0, Attr::readonly, "Checks refused (the step then solved again with those cells free) since the engine was created."))
 		((long, rigidFactorizations, 0, Attr::readonly, "Sparse factorisations of checked fragments' inner problems since the engine was created (one per fragment while it stays rigid)."))

@@ -28,33 +28,48 @@ void MoreauJeanSolver::chooseIntactFragments()
 {
 	const size_t nb     = scene->bodies->size();
 	const int    labels = fragmentOf.empty() ? 0 : *std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1;
-	std::vector<int>  cells(size_t(labels), 0);
-	std::vector<char> eligible(size_t(labels), 1);
+	std::vector<std::vector<int>> members(static_cast<size_t>(labels));
+	std::vector<char>             eligible(size_t(labels), 1);
 	for (const auto& b : *scene->bodies) {
 		if (!b || size_t(b->id) >= nb || fragmentOf[b->id] < 0) continue;
 		const size_t f = size_t(fragmentOf[b->id]);
-		++cells[f];
+		members[f].push_back(b->id);
 		eligible[f] &= rigidOf[b->id] < 0 && b->isDynamic() && b->state->blockedDOFs == 0 && b->state->mass > 0;
 	}
-	// every interface inside must be intact with unshifted laws: then a rigid motion keeps each point where its
-	// law has it stuck, and only the caps are left to check
+	if (refusedFragments.size() > 256) // fragments that have since broken up or joined others
+		for (auto it = refusedFragments.begin(); it != refusedFragments.end();)
+			it = it->second.next <= scene->iter ? refusedFragments.erase(it) : std::next(it);
+	for (size_t f = 0; f < size_t(labels); ++f) { // refused lately: not before its next try
+		const auto retry = refusedFragments.find(members[f]);
+		if (retry != refusedFragments.end() && retry->second.next > scene->iter + 1) eligible[f] = 0;
+	}
+	// the components a rigid motion leaves to be solved for: a normal not opened, a tangent not slipped (reversible
+	// reading; all of them in the plastic one); fewer than the members' 6(n - 1) degrees of freedom cannot hold them
+	std::vector<long> unknowns(size_t(labels), 0);
+	// A rigid motion keeps each intact point where its law has it (stuck, or opened or slipped and carrying its cap),
+	// so only the caps are left to check; and a crack inside (a failed interface: the cells of one fragment touch
+	// nowhere else) carries nothing then, which its law admits at u = 0 (the check sees to restitution).  Not
+	// eligible: an interface that would fail at once, or one with failed points (per-point failure).
 	for (const auto& I : *scene->interactions) {
 		const auto* phys = dynamic_cast<const BondedInterfacePhys*>(I->phys.get());
 		if (!I->isReal() || !phys) continue;
 		const Body::id_t a = I->getId1(), b = I->getId2();
 		if (size_t(std::max(a, b)) >= nb || fragmentOf[a] < 0 || fragmentOf[a] != fragmentOf[b]) continue;
-		// (an interface with no fracture energy fails at its first decision, which a rigid one would never get)
-		bool unshifted = !phys->failed && phys->Gfn > 0 && phys->Gft > 0;
-		for (size_t k = 0; unshifted && k < phys->failedPoints.size(); ++k) unshifted = !phys->failedPoints[k];
-		if (!phys->plastic) {
-			for (Real d : phys->openings) unshifted &= d == 0;
-			for (const Vector2r& d : phys->slips) unshifted &= d.squaredNorm() == 0;
-		}
-		if (!unshifted) eligible[size_t(fragmentOf[a])] = 0;
+		if (phys->failed) continue;
+		bool holds = phys->Gfn > 0 && phys->Gft > 0; // (with no fracture energy it fails at its first decision)
+		for (size_t k = 0; holds && k < phys->failedPoints.size(); ++k) holds = !phys->failedPoints[k];
+		if (!holds) eligible[size_t(fragmentOf[a])] = 0;
+		const auto*  geom   = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		const size_t points = geom ? geom->points1.size() : 0;
+		const bool   stated = phys->openings.size() == points && phys->slips.size() == points; // else none has moved yet
+		for (size_t k = 0; k < points; ++k)
+			unknowns[size_t(fragmentOf[a])] += (phys->plastic || !stated || phys->openings[k] == 0)
+			                                 + 2 * (phys->plastic || !stated || phys->slips[k].squaredNorm() == 0);
 	}
+	for (size_t f = 0; f < size_t(labels); ++f) eligible[f] &= unknowns[f] >= 6 * (long(members[f].size()) - 1);
 	std::vector<int> rank(size_t(labels), -1);
 	for (size_t f = 0; f < size_t(labels); ++f)
-		if (eligible[f] && cells[f] >= 2) {
+		if (eligible[f] && members[f].size() >= 2) {
 			rank[f] = int(rigidIsChecked.size());
 			rigidIsChecked.push_back(1);
 		}

@@ -12,7 +12,7 @@ std::vector<InnerPoint> twoCubes()
 {
 	std::vector<InnerPoint> pts;
 	for (double y : { -0.5, 0.5 })
-		for (double z : { -0.5, 0.5 }) pts.push_back({ 0, 1, Vec3(0.5, y, z), Vec3(-0.5, y, z), 1.0 });
+		for (double z : { -0.5, 0.5 }) pts.push_back({ 0, 1, Vec3(0.5, y, z), Vec3(-0.5, y, z), Mat3::Identity() });
 	return pts;
 }
 
@@ -53,8 +53,7 @@ TEST(InnerImpulses, ATwistIsCarriedByTangentialImpulsesAroundTheFace)
 TEST(InnerImpulses, AWeightedPointTakesItsShare)
 {
 	auto pts = twoCubes();
-	for (auto& p : pts) p.weight = 1;
-	pts[0].weight = pts[3].weight = 3; // opposite corners: the pull's centre stays on the axis
+	pts[0].weight = pts[3].weight = 3 * Mat3::Identity(); // opposite corners: the pull's centre stays on the axis
 	InnerImpulses inner;
 	ASSERT_TRUE(inner.factorize(2, pts));
 	std::vector<MemberLoad> loads(2u);
@@ -63,6 +62,30 @@ TEST(InnerImpulses, AWeightedPointTakesItsShare)
 	const auto rho = inner.solve(pts, loads);
 	EXPECT_NEAR(rho[0][0], 3, 1e-12);
 	EXPECT_NEAR(rho[1][0], 1, 1e-12);
+}
+
+TEST(InnerImpulses, AComponentWithoutWeightIsNotTaken)
+{
+	// one corner can take no normal (x) impulse, as a point whose normal impulse is fixed elsewhere: the pull must
+	// then be carried without a moment by the three others, the two next to it half each, the opposite one none
+	auto pts      = twoCubes();
+	pts[0].weight = Mat3::Identity();
+	pts[0].weight(0, 0) = 0;
+	InnerImpulses inner;
+	ASSERT_TRUE(inner.factorize(2, pts));
+	std::vector<MemberLoad> loads(2u);
+	loads[1].force = Vec3(3, 0, 0);
+	loads[0].force = -loads[1].force;
+	const auto rho = inner.solve(pts, loads);
+	EXPECT_NEAR(rho[0][0], 0, 1e-13);
+	const auto back = loadsOf(2, pts, rho);
+	for (int m = 0; m < 2; ++m) {
+		EXPECT_NEAR((back[size_t(m)].force - loads[size_t(m)].force).norm(), 0, 1e-12);
+		EXPECT_NEAR((back[size_t(m)].moment - loads[size_t(m)].moment).norm(), 0, 1e-12);
+	}
+	EXPECT_NEAR(rho[1][0], 1.5, 1e-12);
+	EXPECT_NEAR(rho[2][0], 1.5, 1e-12);
+	EXPECT_NEAR(rho[3][0], 0, 1e-12);
 }
 
 TEST(InnerImpulses, RandomChainsBalanceEveryMember)
@@ -78,7 +101,7 @@ TEST(InnerImpulses, RandomChainsBalanceEveryMember)
 			for (int k = 0; k < 3; ++k) {
 				const int  other = int(std::uniform_int_distribution<int>(0, m - 1)(rng));
 				const Vec3 x     = 0.5 * (centre[size_t(m)] + centre[size_t(other)]) + 0.3 * Vec3(u(rng), u(rng), u(rng));
-				pts.push_back({ other, m, x - centre[size_t(other)], x - centre[size_t(m)], 0.5 + 0.5 * (u(rng) + 1) });
+				pts.push_back({ other, m, x - centre[size_t(other)], x - centre[size_t(m)], (0.5 + 0.5 * (u(rng) + 1)) * Mat3::Identity() });
 			}
 		// balanced loads: those of some random inner impulses
 		std::vector<Vec3> some;
@@ -90,8 +113,8 @@ TEST(InnerImpulses, RandomChainsBalanceEveryMember)
 		const auto back = loadsOf(n, pts, rho);
 		double     normRho = 0, normSome = 0;
 		for (size_t k = 0; k < pts.size(); ++k) {
-			normRho += rho[k].squaredNorm() / pts[k].weight;
-			normSome += some[k].squaredNorm() / pts[k].weight;
+			normRho += rho[k].squaredNorm() / pts[k].weight(0, 0);
+			normSome += some[k].squaredNorm() / pts[k].weight(0, 0);
 		}
 		EXPECT_LE(normRho, normSome * (1 + 1e-12)); // the least norm among impulses with these loads
 		for (int m = 0; m < n; ++m) {
@@ -104,7 +127,7 @@ TEST(InnerImpulses, RandomChainsBalanceEveryMember)
 TEST(InnerImpulses, MembersNotHeldTogetherAreRefused)
 {
 	// two points only: the pair can turn about the line through them
-	std::vector<InnerPoint> pts = { { 0, 1, Vec3(0.5, 0, -0.5), Vec3(-0.5, 0, -0.5), 1 }, { 0, 1, Vec3(0.5, 0, 0.5), Vec3(-0.5, 0, 0.5), 1 } };
+	std::vector<InnerPoint> pts = { { 0, 1, Vec3(0.5, 0, -0.5), Vec3(-0.5, 0, -0.5), Mat3::Identity() }, { 0, 1, Vec3(0.5, 0, 0.5), Vec3(-0.5, 0, 0.5), Mat3::Identity() } };
 	InnerImpulses           inner;
 	EXPECT_FALSE(inner.factorize(2, pts));
 	EXPECT_FALSE(inner.factorized());

@@ -537,7 +537,9 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
 
     def test_a_pair_pulled_beyond_its_strength_opens_as_in_the_full_model(self):
         _, _, I, pos = self.pair(1.5, 6, rigidIntact=True)
-        self.assertEqual((solver().rigidChecks, solver().rigidRefused), (2, 1))  # refused at the pull, then open: no longer eligible
+        # refused at the pull; then open, held by tangential impulses alone, which cannot carry it: refused again when
+        # tried, after 1 and 2 steps
+        self.assertEqual((solver().rigidChecks, solver().rigidRefused), (4, 3))
         openings = tuple(I.phys.openings)
         self.assertGreater(min(openings), 0.0)
         _, _, I, free = self.pair(1.5, 6)
@@ -567,6 +569,64 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
         moved = max((x - y).norm() for x, y in zip(pos, start))
         self.assertGreater(moved, 1e-3 * p.diameter * 1e-3)
         self.assertLess(max((x - y).norm() for x, y in zip(pos, free)), 1e-3 * moved)
+
+    def spinning_square(self, steps, rigid):
+        # four cubes in a square, spinning about its axis without gravity; the interface between the first two has
+        # no fracture energy, so it fails at the first step and leaves a crack inside the fragment
+        O.reset()
+        a = self.a
+        mat = bcm.BondedCellMat(density=1000, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0)
+        p = bcm.build_cells([cube(a, (x, y, 0)) for x, y in ((0, 0), (a, 0), (0, a), (a, a))], material=mat)
+        self.assertEqual(len(p.interfaces), 4)
+        weak = O.interactions[p.cell_ids[0], p.cell_ids[1]]
+        weak.phys.Gfn = weak.phys.Gft = 0.0
+        spin, centre = Vector3(0, 0, 2e3), Vector3(a, a, 0.5 * a)
+        for i in p.cell_ids:
+            b = O.bodies[i]
+            b.state.angVel = spin
+            b.state.vel = spin.cross(b.state.pos - centre)
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-12, max_sweeps=100000, rigidIntact=rigid)
+        O.dt = 1e-7
+        O.trackEnergy = True
+        self.initial = bcm.scene.kinetic_energy()
+        for _ in range(steps):
+            O.step()
+        return p, weak, [Vector3(O.bodies[i].state.pos) for i in p.cell_ids]
+
+    def test_a_fragment_with_a_crack_that_carries_nothing_moves_as_one_body(self):
+        p, crack, pos = self.spinning_square(10, True)
+        self.assertTrue(crack.phys.failed)
+        # from the second step on (the first one breaks the weak interface, which no rigid body could)
+        self.assertEqual((solver().rigidChecks, solver().rigidRefused, solver().rigidCells), (9, 0, 4))
+        self.assertGreater(len(crack.geom.points1), 0)  # its cells touch there
+        self.assertEqual(max(r.norm() for r in crack.phys.impulses), 0.0)
+        self.assertLess(bcm.scene.energy_budget(self.initial)["closure_error"], 1e-9)
+        _, _, free = self.spinning_square(10, False)
+        self.assertEqual(solver().rigidChecks, 0)
+        # as the full model, to the difference of the position updates (a rigid body turns about its centre)
+        moved = max((x - y).norm() for x, y in zip(pos, free))
+        travelled = 2e3 * self.a * 10 * 1e-7
+        self.assertLess(moved, 1e-3 * travelled)
+
+    def test_a_loaded_scene_checks_its_rigid_fragments(self):
+        # rigidOf is saved with the scene, which of its fragments are to be checked is not: they are chosen again
+        O.reset()
+        p = bcm.build_particle(n_cells=12, seed=1, orientation="random")
+        bcm.scene.place_above_plane(p)
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-8, max_sweeps=20000)
+        O.dt = 1e-5
+        for _ in range(5):
+            O.step()
+        O.saveTmp("checked")
+        O.step()
+        went_on = [Vector3(O.bodies[i].state.pos) for i in p.cell_ids]
+        O.loadTmp("checked")
+        checks = solver().rigidChecks
+        O.step()
+        self.assertEqual(solver().rigidChecks, checks + 1)
+        self.assertEqual(solver().rigidCells, len(p.cell_ids))
+        self.assertEqual([Vector3(O.bodies[i].state.pos) for i in p.cell_ids], went_on)
 
     def test_on_by_default(self):
         self.assertTrue(bcm.MoreauJeanSolver().rigidIntact)
