@@ -608,6 +608,18 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
         travelled = 2e3 * self.a * 10 * 1e-7
         self.assertLess(moved, 1e-3 * travelled)
 
+    def test_cracked_fragments_of_a_plastic_impact_move_as_checked_bodies(self):
+        # the plastic reading's laws have no shift, so an impact's fragments qualify, cracks inside them included
+        out = bcm.impact.run(ImpactSettings(cells=20, seed=1, velocity=4.0, law="plastic", window=3e-5, max_sweeps=1000),
+                             progress=None)
+        s = solver()
+        self.assertGreater(out["rigid_checks"] - out["rigid_refused"], 100)
+        cracks = [I for I in O.interactions if getattr(I.phys, "failed", False)
+                  and max(I.id1, I.id2) < len(s.rigidOf) and s.rigidOf[I.id1] >= 0 and s.rigidOf[I.id1] == s.rigidOf[I.id2]]
+        self.assertGreater(len(cracks), 0)  # failed interfaces inside a rigid fragment in the last step
+        self.assertTrue(all(r.norm() == 0 for I in cracks for r in I.phys.impulses))
+        self.assertLess(out["energy_closure_error"], 1e-9)
+
     def test_a_loaded_scene_checks_its_rigid_fragments(self):
         # rigidOf is saved with the scene, which of its fragments are to be checked is not: they are chosen again
         O.reset()
