@@ -195,10 +195,11 @@ namespace {
 	bcm::law::Reading readingOf(const BondedInterfacePhys& phys) { return phys.plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible; }
 
 	// rigidIntact: is each checked fragment's rigid motion a solution of the full step?  Its members need from the
-	// inner points their momentum change less what the outer points gave them; the inner impulses of least
-	// weighted norm that do it (in the frame of its first member, where the factorised problem stays valid while
-	// it moves rigidly) must lie strictly inside every point's caps.  Returns the refused fragments; the accepted
-	// ones' interfaces keep those impulses (the warm start of a later free step).
+	// inner points their momentum change less what the outer points gave them; opened or slipped components carry
+	// their caps, cracks nothing, and the rest's impulses of least weighted norm that do it (in the frame of its
+	// first member, where the factorised problem stays valid while it moves rigidly) must lie strictly inside their
+	// caps.  Returns the refused fragments; the accepted ones' interfaces keep those impulses (the warm start of a
+	// later free step).
 	using InnerFactors = std::map<std::vector<int>, std::shared_ptr<bcm::solver::InnerImpulses>>;
 	std::vector<size_t> checkRigidFragments(const std::vector<RigidFragment>& rigid, const std::vector<InnerInterface>& inner, const std::vector<Crack>& cracks, const std::vector<Group>& groups,
 	                                        const std::vector<Point>& points, const std::vector<BodyDofs>& dofs, const std::vector<BodyStep>& steps,
@@ -510,7 +511,7 @@ void MoreauJeanSolver::action()
 			if (sa == sb) { // inside a rigid fragment
 				if (size_t(sa) >= nb && rigid[size_t(sa) - nb].checked) {
 					if (bonded) inner.push_back({ size_t(sa) - nb, geom, bonded, a, b });
-					else { // a crack: still there if the law's shift at each point, gap and restitution, is >= 0
+					else { // a crack: r = 0 is its law at u = 0 if the shift at each point (gap, restitution) is >= 0
 						bool still = true;
 						for (size_t k = 0; still && k < geom->points1.size(); ++k) {
 							const Vector3r ua = steps[a].v0 + steps[a].w0.cross(geom->points1[k] - (*scene->bodies)[a]->state->pos);
