@@ -80,6 +80,11 @@ namespace law {
 	// Whether a point is at its threshold (open or slipping).
 	inline bool atThreshold(const CohesivePoint& q) { return q.opening > 0 || q.slip.squaredNorm() > 0; }
 
+	// Whether a motion that keeps Δ (the rigid motion of a fragment, u = 0) holds this component at its cap: an opened
+	// normal, a slipped tangent, of the reversible reading (the plastic reading's laws have no shift: none is held).
+	inline bool normalHeld(const CohesivePoint& q, Reading reading) { return reading == Reading::Reversible && q.opening > 0; }
+	inline bool tangentHeld(const CohesivePoint& q, Reading reading) { return reading == Reading::Reversible && q.slip.squaredNorm() > 0; }
+
 	// Shift of the local problem of a cohesionless point: gap g >= 0 at the start of the step (the point
 	// pushes only if the gap would close within h), Moreau's weighted velocity with restitution e_n, e_t
 	// (u⁺ + e u⁻ replaces (1+e) ū, so the law keeps its form): c = b + shift.

@@ -256,12 +256,12 @@ namespace {
 				if (i.fragment != k) continue;
 				const Mat3                          frame = toFrame * frameOf(*i.geom);
 				const bcm::law::InterfaceParameters par   = parametersOf(*i.phys);
-				const bool                          shifted = readingOf(*i.phys) == bcm::law::Reading::Reversible;
+				const bcm::law::Reading             reading = readingOf(*i.phys);
 				for (size_t q = 0; q < i.geom->points1.size(); ++q) {
 					const Vector3r&               x = i.geom->points1[q];
 					const bcm::law::CohesivePoint c = cohesivePoint(*i.geom, *i.phys, q);
-					Cap cap { frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h), !(shifted && c.opening > 0),
-						      !(shifted && c.slip.squaredNorm() > 0) };
+					Cap cap { frame, bcm::law::tensionCap(par, c, h), bcm::law::shearCap(par, c, h), !bcm::law::normalHeld(c, reading),
+						      !bcm::law::tangentHeld(c, reading) };
 					Vec3 held = Vec3::Zero();
 					if (!cap.normalFree) held[0] = -cap.tension;
 					if (!cap.tangentFree) held.tail<2>() = -cap.shear * c.slip.normalized();
@@ -512,11 +512,12 @@ void MoreauJeanSolver::action()
 				if (size_t(sa) >= nb && rigid[size_t(sa) - nb].checked) {
 					if (bonded) inner.push_back({ size_t(sa) - nb, geom, bonded, a, b });
 					else { // a crack: r = 0 is its law at u = 0 if the shift at each point (gap, restitution) is >= 0
-						bool still = true;
+						bool       still   = true;
+						const Mat3 toLocal = frameOf(*geom).transpose();
 						for (size_t k = 0; still && k < geom->points1.size(); ++k) {
 							const Vector3r ua = steps[a].v0 + steps[a].w0.cross(geom->points1[k] - (*scene->bodies)[a]->state->pos);
 							const Vector3r ub = steps[b].v0 + steps[b].w0.cross(geom->points2[k] - (*scene->bodies)[b]->state->pos);
-							still = bcm::law::contactShift(geom->gap(k), frameOf(*geom).transpose() * (ub - ua), phys->en, phys->et, h)[0] >= 0;
+							still = bcm::law::contactShift(geom->gap(k), toLocal * (ub - ua), phys->en, phys->et, h)[0] >= 0;
 						}
 						cracks.push_back({ size_t(sa) - nb, geom, phys, still });
 					}
@@ -697,8 +698,9 @@ void MoreauJeanSolver::action()
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
 	for (const InnerInterface& i : inner)
 		for (size_t k = 0; k < i.geom->points1.size(); ++k) {
-			const bool held = !i.phys->plastic && bcm::law::atThreshold(cohesivePoint(*i.geom, *i.phys, k)); // kept at its cap
-			++(held ? nAtThreshold : nStuck);
+			const bcm::law::CohesivePoint c = cohesivePoint(*i.geom, *i.phys, k);
+			const bcm::law::Reading       r = readingOf(*i.phys);
+			++(bcm::law::normalHeld(c, r) || bcm::law::tangentHeld(c, r) ? nAtThreshold : nStuck);
 		}
 	nFailedLastStep                         = 0;
 	for (Group& g : groups) {

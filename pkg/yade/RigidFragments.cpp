@@ -4,6 +4,7 @@
 #include "CellContactPhys.hpp"
 #include "MoreauJeanSolver.hpp"
 #include "common/DisjointSets.hpp"
+#include "law/InterfaceLaw.hpp"
 #include <core/Body.hpp>
 #include <core/BodyContainer.hpp>
 #include <core/Interaction.hpp>
@@ -59,12 +60,18 @@ void MoreauJeanSolver::chooseIntactFragments()
 		bool holds = phys->Gfn > 0 && phys->Gft > 0; // (with no fracture energy it fails at its first decision)
 		for (size_t k = 0; holds && k < phys->failedPoints.size(); ++k) holds = !phys->failedPoints[k];
 		if (!holds) eligible[size_t(fragmentOf[a])] = 0;
-		const auto*  geom   = dynamic_cast<const CellContactGeom*>(I->geom.get());
-		const size_t points = geom ? geom->points1.size() : 0;
-		const bool   stated = phys->openings.size() == points && phys->slips.size() == points; // else none has moved yet
-		for (size_t k = 0; k < points; ++k)
-			unknowns[size_t(fragmentOf[a])] += (phys->plastic || !stated || phys->openings[k] == 0)
-			                                 + 2 * (phys->plastic || !stated || phys->slips[k].squaredNorm() == 0);
+		const auto*             geom    = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		const size_t            points  = geom ? geom->points1.size() : 0;
+		const bool              stated  = phys->openings.size() == points && phys->slips.size() == points; // else none has moved yet
+		const bcm::law::Reading reading = phys->plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible;
+		for (size_t k = 0; k < points; ++k) {
+			bcm::law::CohesivePoint q;
+			if (stated) {
+				q.opening = phys->openings[k];
+				q.slip    = phys->slips[k];
+			}
+			unknowns[size_t(fragmentOf[a])] += !bcm::law::normalHeld(q, reading) + 2 * !bcm::law::tangentHeld(q, reading);
+		}
 	}
 	for (size_t f = 0; f < size_t(labels); ++f) eligible[f] &= unknowns[f] >= 6 * (long(members[f].size()) - 1);
 	std::vector<int> rank(size_t(labels), -1);

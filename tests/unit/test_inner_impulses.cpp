@@ -16,15 +16,24 @@ std::vector<InnerPoint> twoCubes()
 	return pts;
 }
 
+// The inner impulses of a pair pulled apart along x by F (member 1 needs +F, member 0 the opposite); empty if the
+// points do not hold it.
+std::vector<Vec3> pulledApart(const std::vector<InnerPoint>& pts, double F, std::vector<MemberLoad>& loads)
+{
+	InnerImpulses inner;
+	if (!inner.factorize(2, pts)) return {};
+	loads.assign(2u, MemberLoad());
+	loads[1].force = Vec3(F, 0, 0);
+	loads[0].force = -loads[1].force;
+	return inner.solve(pts, loads);
+}
+
 TEST(InnerImpulses, APulledPairSharesThePullEqually)
 {
-	const auto    pts = twoCubes();
-	InnerImpulses inner;
-	ASSERT_TRUE(inner.factorize(2, pts));
-	std::vector<MemberLoad> loads(2u);
-	loads[1].force  = Vec3(4, 0, 0); // member 1 needs +4 along x, member 0 the opposite
-	loads[0].force  = -loads[1].force;
-	const auto rho  = inner.solve(pts, loads);
+	const auto              pts = twoCubes();
+	std::vector<MemberLoad> loads;
+	const auto              rho = pulledApart(pts, 4, loads);
+	ASSERT_EQ(rho.size(), pts.size());
 	for (const Vec3& r : rho) EXPECT_NEAR((r - Vec3(1, 0, 0)).norm(), 0, 1e-13);
 }
 
@@ -54,12 +63,9 @@ TEST(InnerImpulses, AWeightedPointTakesItsShare)
 {
 	auto pts = twoCubes();
 	pts[0].weight = pts[3].weight = 3 * Mat3::Identity(); // opposite corners: the pull's centre stays on the axis
-	InnerImpulses inner;
-	ASSERT_TRUE(inner.factorize(2, pts));
-	std::vector<MemberLoad> loads(2u);
-	loads[1].force = Vec3(8, 0, 0);
-	loads[0].force = -loads[1].force;
-	const auto rho = inner.solve(pts, loads);
+	std::vector<MemberLoad> loads;
+	const auto              rho = pulledApart(pts, 8, loads);
+	ASSERT_EQ(rho.size(), pts.size());
 	EXPECT_NEAR(rho[0][0], 3, 1e-12);
 	EXPECT_NEAR(rho[1][0], 1, 1e-12);
 }
@@ -71,12 +77,9 @@ TEST(InnerImpulses, AComponentWithoutWeightIsNotTaken)
 	auto pts      = twoCubes();
 	pts[0].weight = Mat3::Identity();
 	pts[0].weight(0, 0) = 0;
-	InnerImpulses inner;
-	ASSERT_TRUE(inner.factorize(2, pts));
-	std::vector<MemberLoad> loads(2u);
-	loads[1].force = Vec3(3, 0, 0);
-	loads[0].force = -loads[1].force;
-	const auto rho = inner.solve(pts, loads);
+	std::vector<MemberLoad> loads;
+	const auto              rho = pulledApart(pts, 3, loads);
+	ASSERT_EQ(rho.size(), pts.size());
 	EXPECT_NEAR(rho[0][0], 0, 1e-13);
 	const auto back = loadsOf(2, pts, rho);
 	for (int m = 0; m < 2; ++m) {

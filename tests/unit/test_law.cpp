@@ -241,3 +241,20 @@ TEST(InterfaceState, PlasticReadingKeepsTheOpeningAndSlipWhenStuck)
 	const InterfaceParameters p { 1e6, 2e6, 1, 1 };
 	EXPECT_NEAR(plasticWork(q, grown, p), 2 * (1e6 * h * 0.01 + 2e6 * h * 0.02), 1e-15);
 }
+
+TEST(InterfaceLaw, ARigidMotionHoldsOpenedAndSlippedComponentsOfTheReversibleReadingOnly)
+{
+	CohesivePoint q;
+	EXPECT_FALSE(normalHeld(q, Reading::Reversible));
+	EXPECT_FALSE(tangentHeld(q, Reading::Reversible));
+	q.opening = 1e-10; // opened, not slipped
+	EXPECT_TRUE(normalHeld(q, Reading::Reversible));
+	EXPECT_FALSE(tangentHeld(q, Reading::Reversible));
+	q.opening = 0;
+	q.slip    = Vec2(0, -1e-12); // slipped, closed
+	EXPECT_FALSE(normalHeld(q, Reading::Reversible));
+	EXPECT_TRUE(tangentHeld(q, Reading::Reversible));
+	q.opening = 1e-10; // the plastic reading keeps Δ as a permanent displacement: nothing held
+	EXPECT_FALSE(normalHeld(q, Reading::Plastic));
+	EXPECT_FALSE(tangentHeld(q, Reading::Plastic));
+}

@@ -546,14 +546,20 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
         self.assertEqual(openings, tuple(I.phys.openings))
         self.assertEqual(pos, free)
 
+    @staticmethod
+    def particle_on_the_plane(rigid=True):
+        # a 12-cell particle placed on the plane, about to settle (1e-5 s steps, tight tolerance)
+        O.reset()
+        p = bcm.build_particle(n_cells=12, seed=1, orientation="random")
+        bcm.scene.place_above_plane(p)
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-8, max_sweeps=20000, rigidIntact=rigid)
+        O.dt = 1e-5
+        return p
+
     def test_a_particle_resting_on_the_plane_moves_as_the_full_model(self):
         def rest(rigid):
-            O.reset()
-            p = bcm.build_particle(n_cells=12, seed=1, orientation="random")
-            bcm.scene.place_above_plane(p)
-            bcm.scene.add_plane(0.0)
-            O.engines = bcm.scene.engines(tolerance=1e-8, max_sweeps=20000, rigidIntact=rigid)
-            O.dt = 1e-5
+            p = self.particle_on_the_plane(rigid)
             O.trackEnergy = True
             start = [Vector3(O.bodies[i].state.pos) for i in p.cell_ids]
             for _ in range(30):
@@ -622,12 +628,7 @@ class IntactFragmentsAsRigidBodies(unittest.TestCase):
 
     def test_a_loaded_scene_checks_its_rigid_fragments(self):
         # rigidOf is saved with the scene, which of its fragments are to be checked is not: they are chosen again
-        O.reset()
-        p = bcm.build_particle(n_cells=12, seed=1, orientation="random")
-        bcm.scene.place_above_plane(p)
-        bcm.scene.add_plane(0.0)
-        O.engines = bcm.scene.engines(tolerance=1e-8, max_sweeps=20000)
-        O.dt = 1e-5
+        p = self.particle_on_the_plane()
         for _ in range(5):
             O.step()
         O.saveTmp("checked")
