@@ -32,6 +32,8 @@ CONFIGS = {
     "rigid20us": ({"rigid_after": 2e-5}, "the same after 20 us"),
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
+    "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
+    "either": ({"convergence": "velocityOrResidual"}, "NLGS stopped by the sweep's corrections or by the laws' natural residual"),
 }
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -13,7 +13,7 @@ import sys
 
 import bcm.checks
 from bcmpost.paths import cannot_write
-from bcm.impact import ImpactSettings, run
+from bcm.impact import CONVERGENCE_MEASURES, ImpactSettings, run
 
 D = ImpactSettings()
 parser = argparse.ArgumentParser(prog="impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -48,6 +48,10 @@ add("--theta", type=float, default=D.theta, help="theta of the position update, 
 add("--solver", default=D.solver, choices=("newton", "nlgs"),
     help="step solver: proximal Newton in body velocities, or nonlinear Gauss-Seidel (default %(default)s)")
 add("--tol", type=float, default=D.tol, help="solver tolerance (default %(default)s)")
+add("--convergence", default=D.convergence, choices=CONVERGENCE_MEASURES,
+    help="NLGS convergence measure: the corrections a sweep still made ('velocity'), the impulses' change ('impulse'), "
+         "the laws' natural residual after the sweep ('residual'), or either of 'velocity' and 'residual' "
+         "('velocityOrResidual') (default %(default)s)")
 add("--max-iterations", type=int, default=D.max_iterations, help="Newton iterations per step before NLGS takes the step over (default %(default)s)")
 add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal step, in units of each point's compliance (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
@@ -106,7 +110,7 @@ settings = ImpactSettings(
     young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
     Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
     law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
-    en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol,
+    en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_intact=args.rigid_intact, relaxation=args.relaxation, anderson=args.anderson,
     check_every=args.check_every,

@@ -197,7 +197,8 @@ namespace solver {
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
 			if (settings.andersonDepth > 0) gather(points, x);
 			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, points, order, backward, settings);
-			if (settings.measure == Measure::Velocity) size = velocity;
+			if (settings.measure != Measure::Impulse) size = velocity;
+			if (settings.measure == Measure::Residual) change = squaredLawResidual(bodies, points, 1);
 			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
@@ -205,6 +206,15 @@ namespace solver {
 			if (checked && rep.residual <= settings.tolerance) {
 				rep.converged = true;
 				break;
+			}
+			if (settings.measure == Measure::VelocityOrResidual && sweep % std::max(1, settings.residualEvery) == 0) {
+				const double sum  = squaredLawResidual(bodies, points, 1);
+				const double laws = velocity > 0 ? std::sqrt(sum / velocity) : std::sqrt(sum);
+				if (laws <= settings.tolerance) {
+					rep.residual  = laws;
+					rep.converged = true;
+					break;
+				}
 			}
 			if (settings.andersonDepth > 0 && sweep + 1 < settings.maxSweeps) { // the last iterate stays a sweep's (feasible)
 				// an increasing residual means the combination misleads: start the memory afresh

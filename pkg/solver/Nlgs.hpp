@@ -15,7 +15,14 @@ namespace solver {
 	//   Impulse:  sqrt(Σ|Δr|² / Σ|r|²).  On a statically indeterminate cluster (an intact particle) the
 	//             impulses are not unique and drift along self-stress states long after the motion has
 	//             converged, so this one is much stricter.
-	enum class Measure { Velocity, Impulse };
+	//   Residual: sqrt(Σ|e_α|² / Σ|u_ref|²) with e_α the natural residual of each point's law at the bodies'
+	//             velocities after the sweep (ContactProblem.hpp, ρ_α = 1/W_α,nn): zero exactly when every law
+	//             holds, and blind to the drift of the impulses along self-stress states, which changes no
+	//             velocity but keeps the Velocity measure above zero on a cluster under self-stress.
+	//   VelocityOrResidual: stops when the Velocity measure is below the tolerance, or when the Residual one is
+	//             (tested every residualEvery sweeps, from the first): the same iteration as Velocity (its measure
+	//             restarts Anderson), ended as soon as every law holds.
+	enum class Measure { Velocity, Impulse, Residual, VelocityOrResidual };
 
 	struct Settings {
 		double     tolerance  = 1e-6;
@@ -29,6 +36,7 @@ namespace solver {
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		int        checkEvery    = 1;   // the convergence test after every checkEvery-th sweep only (LMGC90: 50)
+		int        residualEvery = 8;   // VelocityOrResidual: the laws' residual tested after sweeps 1, 1 + residualEvery, ...
 		// Forward sweeps in domains: bodyDomain[id] in [0, domains) for every moving body (empty: one domain).
 		// A sweep solves the points inside each domain, the domains side by side on up to `threads` threads
 		// (they share no moving body), then the points joining domains; the result does not depend on threads.

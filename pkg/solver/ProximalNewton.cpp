@@ -283,8 +283,7 @@ namespace solver {
 		double denominator = 0;
 		for (const Point& p : points) denominator += p.uRef.squaredNorm() + set.velocityFloor * set.velocityFloor;
 		auto residual = [&]() {
-			double sum = 0;
-			for (size_t k = 0; k < points.size(); ++k) sum += naturalResidual(points[k], localVelocity(bodies, points[k]) + points[k].shift, w.pd[k].rho).squaredNorm();
+			const double sum = squaredLawResidual(bodies, points, set.rho);
 			rep.updates += long(points.size());
 			return denominator > 0 ? std::sqrt(sum / denominator) : std::sqrt(sum);
 		};

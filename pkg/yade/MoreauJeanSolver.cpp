@@ -83,8 +83,9 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.threads", threads, Range { 0, 1024, false, false }, "threads solving the domains (0: OpenMP's setting, yade -jN)");
 	bcm::requireInRange("MoreauJeanSolver.rigidWakeSpeed", rigidWakeSpeed, Range::nonNegative(), "approach speed that frees a rigid fragment [m/s]");
 	bcm::requireInRange("MoreauJeanSolver.rigidAfter", rigidAfter, Range { 0, 1e9, false, false }, "steps without failure before a fragment moves as one rigid body (0: never)");
-	if (convergence != "velocity" && convergence != "impulse")
-		throw std::invalid_argument("MoreauJeanSolver.convergence = '" + convergence + "' is invalid: must be 'velocity' or 'impulse'");
+	if (convergence != "velocity" && convergence != "impulse" && convergence != "residual" && convergence != "velocityOrResidual")
+		throw std::invalid_argument("MoreauJeanSolver.convergence = '" + convergence
+		                            + "' is invalid: must be 'velocity', 'impulse', 'residual' or 'velocityOrResidual'");
 	if (sweepFrom != "gravity" && sweepFrom != "stored")
 		throw std::invalid_argument("MoreauJeanSolver.sweepFrom = '" + sweepFrom + "' is invalid: must be 'gravity' or 'stored'");
 }
@@ -591,7 +592,10 @@ void MoreauJeanSolver::action()
 		set.relaxation = relaxation;
 		set.andersonDepth = andersonDepth;
 		set.checkEvery    = checkEvery;
-		set.measure    = convergence == "impulse" ? bcm::solver::Measure::Impulse : bcm::solver::Measure::Velocity;
+		set.measure    = convergence == "impulse"              ? bcm::solver::Measure::Impulse
+		                 : convergence == "residual"           ? bcm::solver::Measure::Residual
+		                 : convergence == "velocityOrResidual" ? bcm::solver::Measure::VelocityOrResidual
+		                                                       : bcm::solver::Measure::Velocity;
 		{
 			Real fastest = 0;
 			for (const auto& b : *scene->bodies)

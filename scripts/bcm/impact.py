@@ -24,6 +24,11 @@ from bcmpost.quantities import (VALIDITY_RATIO, collision_duration, impact_quant
 GRAVITY = 9.81
 
 
+#: MoreauJeanSolver.convergence's values: NLGS stopped on its sweep's corrections, its impulses' change, the laws'
+#: natural residual, or the first of corrections and residual
+CONVERGENCE_MEASURES = ("velocity", "impulse", "residual", "velocityOrResidual")
+
+
 @dataclasses.dataclass
 class ImpactSettings:
     """Inputs of one impact; defaults are the paper's where it gives them (MODEL.md §4), else README's.
@@ -34,7 +39,8 @@ class ImpactSettings:
     BondedCellMat.failure); interface_points ('ellipse' or 'vertices': where an interface's points go,
     Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
-    velocities, or 'nlgs'), tol (both), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
+    velocities, or 'nlgs'), tol (both), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
+    laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both), rigid_after [s] (None or 0: never; else a fragment
@@ -70,6 +76,7 @@ class ImpactSettings:
     theta: float = 0.5
     solver: str = "nlgs"
     tol: float = 1e-4
+    convergence: str = "velocity"
     max_iterations: int = 30
     newton_rho: float = 1e4
     max_sweeps: int = 3000
@@ -115,6 +122,8 @@ class ImpactSettings:
         if c.solver not in ("newton", "nlgs"):
             raise ValueError("solver = %r is invalid: must be 'newton' or 'nlgs'" % (c.solver,))
         c.tol = checks.positive("tol", c.tol)
+        if c.convergence not in CONVERGENCE_MEASURES:
+            raise ValueError("convergence = %r is invalid: must be one of %s" % (c.convergence, ", ".join(CONVERGENCE_MEASURES)))
         c.max_iterations = checks.integer("max_iterations", c.max_iterations, 1)
         c.newton_rho = checks.real("newton_rho", c.newton_rho, 0, 1e12, lo_open=True)
         c.max_sweeps = checks.integer("max_sweeps", c.max_sweeps, 1)
@@ -199,7 +208,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
-    O.engines = scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, max_sweeps=s.max_sweeps,
+    O.engines = scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, convergence=s.convergence, max_sweeps=s.max_sweeps,
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,

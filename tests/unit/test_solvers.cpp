@@ -280,6 +280,54 @@ TEST(Solvers, NlgsWithAndersonEndsWithVelocitiesOfItsImpulses)
 	}
 }
 
+TEST(Solvers, NlgsResidualMeasureStopsWhereEveryLawHolds)
+{
+	// the weak cluster landing on a corner (points opening and slipping): stopped by the laws' natural residual,
+	// NLGS ends where that residual is within the tolerance, at the velocities of a solve to round-off
+	Scene    s = clusterOnGround(1.0, 0.05, true), t = s;
+	Settings set;
+	set.tolerance = 1e-6;
+	set.measure   = Measure::Residual;
+	set.maxSweeps = 100000;
+	const Report rep = solve(s.bodies, s.points, set);
+	EXPECT_TRUE(rep.converged);
+	double reference = 0;
+	for (const Point& p : s.points) reference += p.uRef.squaredNorm();
+	EXPECT_LE(std::sqrt(squaredLawResidual(s.bodies, s.points, 1) / reference), 1.01 * set.tolerance) << rep.sweeps << " sweeps";
+	EXPECT_TRUE(solve(t.bodies, t.points, tightNlgs()).converged);
+	double worst = 0;
+	for (size_t k = 1; k < s.bodies.size(); ++k) worst = std::max({ worst, (s.bodies[k].v - t.bodies[k].v).norm(), (s.bodies[k].w - t.bodies[k].w).norm() });
+	EXPECT_LT(worst, 1e-4); // velocities of order 1
+	EXPECT_GT(worst, 0);    // a stop, not a solve to round-off: the test compares something
+}
+
+TEST(Solvers, NlgsVelocityOrResidualIsTheVelocityIterationStoppedOnceTheLawsHold)
+{
+	// the weak cluster landing flat, its points opening and slipping: the laws hold one sweep before the sweep's
+	// corrections are below 10⁻¹⁰ (on the 100-cell impact's self-stressed fragments, hundreds of sweeps before)
+	Scene    s = clusterOnGround(1.0, 0.05), t = s, u = s;
+	Settings set;
+	set.tolerance = 1e-10;
+	set.maxSweeps = 100000;
+	Settings either = set;
+	either.measure  = Measure::VelocityOrResidual;
+	const Report byVelocity = solve(s.bodies, s.points, set);
+	const Report byEither   = solve(t.bodies, t.points, either);
+	EXPECT_TRUE(byVelocity.converged);
+	EXPECT_TRUE(byEither.converged);
+	EXPECT_LT(byEither.sweeps, byVelocity.sweeps);
+	double reference = 0;
+	for (const Point& p : t.points) reference += p.uRef.squaredNorm();
+	EXPECT_LE(std::sqrt(squaredLawResidual(t.bodies, t.points, 1) / reference), 1.01 * set.tolerance);
+	// the velocity iteration itself, stopped at the same sweep: the same result to the last bit
+	set.maxSweeps = byEither.sweeps;
+	solve(u.bodies, u.points, set);
+	for (size_t k = 0; k < t.bodies.size(); ++k) {
+		EXPECT_EQ(t.bodies[k].v, u.bodies[k].v) << "body " << k;
+		EXPECT_EQ(t.bodies[k].w, u.bodies[k].w) << "body " << k;
+	}
+}
+
 TEST(Solvers, NewtonKeepsBlockedAxes)
 {
 	Scene s;

@@ -7,6 +7,8 @@ import sys
 import tempfile
 import unittest
 
+from yade import O
+
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
 from bcmpost.quantities import in_surface_convention, validity
 from bcmpost.regression import inputs_of, load_reference, mismatches
@@ -61,6 +63,15 @@ class Outputs(unittest.TestCase):
         self.assertLess(r["energy_closure_error"], 1e-9)
         self.assertEqual(small_impact(10.0, seed=2)["W_plastic"], 0.0)  # the reversible default has none
 
+    def test_the_residual_measure_reaches_the_solver_and_closes_the_budget(self):
+        r = run(ImpactSettings(velocity=6.0, convergence="residual", **SMALL), progress=None)
+        self.assertEqual(O.engines[-1].convergence, "residual")
+        self.assertLess(r["energy_closure_error"], 1e-9)
+        self.assertEqual(r["end_criterion"], "quiet")
+        default = small_impact(6.0)
+        self.assertNotEqual(r["sweeps_total"], default["sweeps_total"])  # another stopping rule, not the default's
+        self.assertEqual(r["N_cells"], default["N_cells"])
+
     def test_both_surface_conventions_are_reported(self):
         r = small_impact(10.0, seed=2)
         self.assertGreater(r["D_w"], 0)
@@ -99,7 +110,8 @@ class Outputs(unittest.TestCase):
 
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
-                             (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn")):
+                             (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
+                             (dict(convergence="energy"), "convergence")):
             with self.assertRaises(ValueError) as e:
                 ImpactSettings(**kwargs).checked()
             self.assertTrue(str(e.exception).startswith(name + " "), str(e.exception))
