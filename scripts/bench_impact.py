@@ -33,7 +33,7 @@ CONFIGS = {
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
-    "either": ({"convergence": "velocityOrResidual"}, "NLGS stopped by the sweep's corrections or by the laws' natural residual"),
+    "velocity": ({"convergence": "velocity"}, "the former default (to 2026-12-18): NLGS stopped by its sweep's corrections only, not also by the laws' residual"),
 }
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -76,7 +76,7 @@ class ImpactSettings:
     theta: float = 0.5
     solver: str = "nlgs"
     tol: float = 1e-4
-    convergence: str = "velocity"
+    convergence: str = "velocityOrResidual"
     max_iterations: int = 30
     newton_rho: float = 1e4
     max_sweeps: int = 3000
