@@ -129,10 +129,12 @@ else()
 endif()
 # The local solves and sweeps are small fixed-size Eigen products: at YADE's -O2 they stay out-of-line
 # calls (and bind to libyade.so's copies through the PLT).  -O3 inlines them; hidden inline copies bind
-# locally.  Same arithmetic, measured in docs/benchmarks.md.
+# locally.  Hidden visibility for these files' own functions too (pure functions, no type crosses a library
+# boundary): a call between them is then direct, and may be inlined, instead of an interposable call through
+# the PLT (the local solves are called once or twice per point update).  Measured in docs/benchmarks.md.
 set_source_files_properties(pkg/law/LocalSolvers.cpp pkg/law/InterfaceLaw.cpp pkg/solver/ContactProblem.cpp
                             pkg/solver/Nlgs.cpp pkg/solver/ProximalNewton.cpp
-                            PROPERTIES COMPILE_OPTIONS "-O3;-fvisibility-inlines-hidden")
+                            PROPERTIES COMPILE_OPTIONS "-O3;-fvisibility=hidden;-fvisibility-inlines-hidden")
 
 # ---------------------------------------------------------------- the YADE plug-in
 find_library(YADE_CORE_LIBRARY yade PATHS "${YADE_LIB_DIR}" NO_DEFAULT_PATH)

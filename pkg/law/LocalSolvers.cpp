@@ -33,13 +33,14 @@ namespace law {
 		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
 		const Vec2& s = S.values;
 		const Vec2  e = S.vectors.transpose() * d;
-		// |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, where φ < 0; from there Newton
-		// on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically.  From a hint
-		// above the root, the first Newton step lands below it (concavity): clamped to the bound, it
-		// then converges monotonically too.
-		const double lower  = std::max(0., d.norm() / radius - s.maxCoeff());
-		double       lambda = hint && *hint > lower ? *hint : lower;
+		// Newton on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically from any λ >= 0 below
+		// the root (φ(0) < 0 here).  |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, the start
+		// without a hint.  From a hint above the root the first step lands below it (concavity), clamped to that
+		// bound; the bound costs a square root and a division, so from a hint it is computed only if a step falls below 0.
 		const double inverseRadius = 1 / radius, largest = s.maxCoeff();
+		const bool   fromHint      = hint && *hint > 0;
+		double       lower         = fromHint ? -1 : std::max(0., d.norm() * inverseRadius - largest);
+		double       lambda        = fromHint ? *hint : lower;
 		// With p_i = s_i + λ: |x| = N/D, N² = e₀²p₁² + e₁²p₀², D = p₀p₁, so φ = D/N - 1/radius and the Newton
 		// step φ/φ' = N²(D - N/radius) / (e₀²p₁³ + e₁²p₀³): one square root and one division per iteration
 		// (this loop is the sweeps' hot spot), and a positive denominator without cancellation.
@@ -48,7 +49,8 @@ namespace law {
 			const double u = e[0] * p1, v = e[1] * p0;
 			const double N2 = u * u + v * v;
 			const double step = N2 * (p0 * p1 - std::sqrt(N2) * inverseRadius) / (e[0] * e[0] * p1 * p1 * p1 + e[1] * e[1] * p0 * p0 * p0);
-			lambda            = std::max(lower, lambda - step);
+			if (lambda - step < std::max(lower, 0.) && lower < 0) lower = std::max(0., d.norm() * inverseRadius - largest);
+			lambda = std::max(lower, lambda - step);
 			// quadratic convergence: the error after a step of δ is O(δ²), round-off once δ is 1e-9 relative
 			if (std::abs(step) <= 1e-9 * (lambda + largest)) break;
 		}
@@ -131,7 +133,6 @@ namespace law {
 		if (c[0] >= 0) return Vec3::Zero(); // separating even without this impulse
 		const Vec3 stick = -Winv * c;
 		if (stick[0] > 0 && stick.tail<2>().norm() <= mu * stick[0]) return stick;
-		const Vec2 Wtn = W.block<2, 1>(1, 0);
 		if (mu == 0) return Vec3(-c[0] / W(0, 0), 0, 0);
 		// Sliding: find t̂ with u_t ∥ t̂.  Start from the previous sliding direction, else from the
 		// tangential velocity of the frictionless impulse (exact when W's tangential block is isotropic).

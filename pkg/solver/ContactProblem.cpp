@@ -5,13 +5,6 @@
 namespace bcm {
 namespace solver {
 
-	Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p)
-	{
-		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
-		const Vec3      rel = (B.v + B.w.cross(p.rb)) - (A.v + A.w.cross(p.ra));
-		return p.frame.transpose() * rel;
-	}
-
 	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p)
 	{
 		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
@@ -23,20 +16,6 @@ namespace solver {
 		p.W    = 0.5 * (p.W + p.W.transpose());
 		p.Winv = p.W.inverse();
 		if (p.law == Law::Cohesive) p.cohesive = law::CohesiveOperator(p.W);
-	}
-
-	void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr)
-	{
-		const Vec3 P = p.frame * dr;
-		BodyDofs & A = bodies[p.a], &B = bodies[p.b];
-		if (!A.fixed) {
-			A.v -= A.invMass.cwiseProduct(P);
-			A.w -= A.invInertia * p.ra.cross(P);
-		}
-		if (!B.fixed) {
-			B.v += B.invMass.cwiseProduct(P);
-			B.w += B.invInertia * p.rb.cross(P);
-		}
 	}
 
 	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points)

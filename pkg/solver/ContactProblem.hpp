@@ -57,15 +57,33 @@ namespace solver {
 		int    joiningPoints = 0; // NLGS in domains: points joining two domains
 	};
 
-	// Relative velocity of b with respect to a at the point, in the point's frame.
-	Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p);
+	// Relative velocity of b with respect to a at the point, in the point's frame.  Inline, as applyImpulse: with the
+	// local solve they are the whole of a point update, the sweeps' hot spot.
+	inline Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p)
+	{
+		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
+		const Vec3      rel = (B.v + B.w.cross(p.rb)) - (A.v + A.w.cross(p.ra));
+		return p.frame.transpose() * rel;
+	}
 
 	// Delassus block W = Rᵀ[Σ M⁻¹ + rotational terms]R for the point (fills W, Winv and, for a
 	// cohesive point, its factorised form: set p.law first).
 	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p);
 
 	// Adds the world impulse of local impulse `dr` at point p to the bodies' velocities.
-	void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr);
+	[[gnu::always_inline]] inline void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr)
+	{
+		const Vec3 P = p.frame * dr;
+		BodyDofs & A = bodies[p.a], &B = bodies[p.b];
+		if (!A.fixed) {
+			A.v -= A.invMass.cwiseProduct(P);
+			A.w -= A.invInertia * p.ra.cross(P);
+		}
+		if (!B.fixed) {
+			B.v += B.invMass.cwiseProduct(P);
+			B.w += B.invInertia * p.rb.cross(P);
+		}
+	}
 
 	// Sets the bodies' velocities to `free` plus the effect of every point's impulse: V = V_free + M⁻¹ H r.
 	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points);

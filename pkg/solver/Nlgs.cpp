@@ -92,6 +92,19 @@ namespace solver {
 			return { change, size };
 		}
 
+		// x·y with four partial sums: YADE builds Eigen unvectorised, and its dot is then one serial chain of additions,
+		// latency-bound (Anderson's ~12 dot products of 3N per sweep cost a tenth of the solve that way)
+		double dot(const Eigen::VectorXd& x, const Eigen::VectorXd& y)
+		{
+			const Eigen::Index n = x.size();
+			double             s[4] = { 0, 0, 0, 0 };
+			Eigen::Index       k    = 0;
+			for (; k + 4 <= n; k += 4)
+				for (int j = 0; j < 4; ++j) s[j] += x[k + j] * y[k + j];
+			for (; k < n; ++k) s[0] += x[k] * y[k];
+			return (s[0] + s[1]) + (s[2] + s[3]);
+		}
+
 		// Anderson acceleration (type II) of the fixed point r = G(r), G one sweep: the next iterate combines
 		// the last `depth` sweep results so as to minimise the combined residual G(r) - r.  The least-squares
 		// problem min |f - ΔF γ| is solved through its m×m normal equations, whose Gram matrix is updated
@@ -117,7 +130,7 @@ namespace solver {
 					dV[slot] = velocities - lastV;
 					if (count < depth) ++count;
 					else oldest = (oldest + 1) % depth;
-					for (size_t j = 0; j < count; ++j) gram(slot, j) = gram(j, slot) = dF[slot].dot(dF[j]);
+					for (size_t j = 0; j < count; ++j) gram(slot, j) = gram(j, slot) = dot(dF[slot], dF[j]);
 				}
 				lastF         = f;
 				lastG         = g;
@@ -128,7 +141,7 @@ namespace solver {
 				if (count == 0) return;
 				const Eigen::Index m = Eigen::Index(count);
 				Eigen::VectorXd    rhs(m);
-				for (Eigen::Index j = 0; j < m; ++j) rhs[j] = dF[j].dot(f);
+				for (Eigen::Index j = 0; j < m; ++j) rhs[j] = dot(dF[j], f);
 				Eigen::MatrixXd G = gram.topLeftCorner(m, m);
 				G.diagonal().array() += 1e-14 * G.diagonal().maxCoeff() + 1e-300; // round-off level: keeps it definite
 				const Eigen::VectorXd gamma = G.ldlt().solve(rhs);
