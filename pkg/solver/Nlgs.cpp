@@ -215,6 +215,10 @@ namespace solver {
 			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
+			if (settings.recordHistory) {
+				rep.history.push_back(rep.residual);
+				rep.lawHistory.push_back(-1);
+			}
 			const bool checked = (sweep + 1) % std::max(1, settings.checkEvery) == 0 || sweep + 1 == settings.maxSweeps;
 			if (checked && rep.residual <= settings.tolerance) {
 				rep.converged = true;
@@ -223,6 +227,7 @@ namespace solver {
 			if (settings.measure == Measure::VelocityOrResidual && sweep % std::max(1, settings.residualEvery) == 0) {
 				const double sum  = squaredLawResidual(bodies, points, 1);
 				const double laws = velocity > 0 ? std::sqrt(sum / velocity) : std::sqrt(sum);
+				if (settings.recordHistory) rep.lawHistory.back() = laws;
 				if (laws <= settings.tolerance) {
 					rep.residual  = laws;
 					rep.converged = true;

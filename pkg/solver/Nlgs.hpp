@@ -36,6 +36,7 @@ namespace solver {
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		int        checkEvery    = 1;   // the convergence test after every checkEvery-th sweep only (LMGC90: 50)
+		bool       recordHistory = false; // Report::history, Report::lawHistory
 		int        residualEvery = 8;   // VelocityOrResidual: the laws' residual tested after sweeps 1, 1 + residualEvery, ...
 		// Forward sweeps in domains: bodyDomain[id] in [0, domains) for every moving body (empty: one domain).
 		// A sweep solves the points inside each domain, the domains side by side on up to `threads` threads

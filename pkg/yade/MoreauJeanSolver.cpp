@@ -592,6 +592,7 @@ void MoreauJeanSolver::action()
 		set.relaxation = relaxation;
 		set.andersonDepth = andersonDepth;
 		set.checkEvery    = checkEvery;
+		set.recordHistory = recordHistory;
 		set.measure    = convergence == "impulse"              ? bcm::solver::Measure::Impulse
 		                 : convergence == "residual"           ? bcm::solver::Measure::Residual
 		                 : convergence == "velocityOrResidual" ? bcm::solver::Measure::VelocityOrResidual
@@ -672,6 +673,8 @@ void MoreauJeanSolver::action()
 		totalLinearIterations += rep.linearIterations;
 		if (fellBack) ++fallbackSteps;
 		sweeps += fallback.sweeps;
+		history    = fallback.history;
+		lawHistory = fallback.lawHistory;
 		residual  = nlgsDecides ? fallback.residual : rep.residual;
 		converged = nlgsDecides ? fallback.converged : rep.converged;
 		totalSweeps += fallback.sweeps;

@@ -328,6 +328,28 @@ TEST(Solvers, NlgsVelocityOrResidualIsTheVelocityIterationStoppedOnceTheLawsHold
 	}
 }
 
+TEST(Solvers, NlgsHistoryRecordsEverySweepAndLeavesTheIterationAsItWas)
+{
+	Scene    s = clusterOnGround(1.0, 0.05), t = s;
+	Settings set;
+	set.tolerance = 1e-8;
+	set.maxSweeps = 100000;
+	set.measure   = Measure::VelocityOrResidual;
+	Settings recorded      = set;
+	recorded.recordHistory = true;
+	const Report plain = solve(s.bodies, s.points, set);
+	const Report rep   = solve(t.bodies, t.points, recorded);
+	EXPECT_TRUE(plain.history.empty());
+	ASSERT_EQ(rep.history.size(), size_t(rep.sweeps));
+	ASSERT_EQ(rep.lawHistory.size(), size_t(rep.sweeps));
+	EXPECT_EQ(rep.sweeps, plain.sweeps);
+	for (size_t k = 0; k < s.bodies.size(); ++k) EXPECT_EQ(s.bodies[k].v, t.bodies[k].v) << "body " << k;
+	// the laws' residual after sweeps 1, 1 + residualEvery, ...; the last entry is what stopped it
+	for (size_t k = 0; k < rep.lawHistory.size(); ++k) EXPECT_EQ(rep.lawHistory[k] >= 0, k % size_t(set.residualEvery) == 0) << "sweep " << k + 1;
+	EXPECT_DOUBLE_EQ(std::min(rep.history.back(), rep.lawHistory.back() >= 0 ? rep.lawHistory.back() : 1e300), rep.residual);
+	EXPECT_GT(rep.history.front(), set.tolerance);
+}
+
 TEST(Solvers, NewtonKeepsBlockedAxes)
 {
 	Scene s;
