@@ -110,6 +110,7 @@ add_library(bcm_core STATIC
   pkg/solver/ProximalNewton.cpp
   pkg/solver/RigidAggregate.cpp
   pkg/solver/InnerImpulses.cpp
+  pkg/solver/ProblemFile.cpp
 )
 target_include_directories(bcm_core PUBLIC "${PROJECT_SOURCE_DIR}/pkg" /usr/include/eigen3)
 target_compile_options(bcm_core PUBLIC ${YADE_COMPILE_OPTIONS})
@@ -165,6 +166,10 @@ target_include_directories(bcm_native PRIVATE ${YADE_INCLUDE_DIRS})
 target_link_libraries(bcm_native PRIVATE bcm_core ${YADE_CORE_LIBRARY} Boost::python311 Python3::Python)
 set_target_properties(bcm_native PROPERTIES PREFIX "" OUTPUT_NAME "_bcm_native" INSTALL_RPATH "${YADE_LIB_DIR}")
 install(TARGETS bcm_native LIBRARY DESTINATION "${YADE_LIB_DIR}/bcm")
+
+# A step's contact problem, written by MoreauJeanSolver.dumpFile, solved and timed without YADE.
+add_executable(bcm_solve_problem pkg/tools/solve_problem.cpp)
+target_link_libraries(bcm_solve_problem PRIVATE bcm_core)
 
 # Where the launcher (scripts/yade-bcm) finds this YADE and the installed plug-in.
 file(WRITE "${PROJECT_BINARY_DIR}/bcm-paths.sh"

@@ -6,6 +6,7 @@
 #include "law/InterfaceLaw.hpp"
 #include "solver/InnerImpulses.hpp"
 #include "solver/Nlgs.hpp"
+#include "solver/ProblemFile.hpp"
 #include "solver/ProximalNewton.hpp"
 #include "solver/RigidAggregate.hpp"
 #include <core/Body.hpp>
@@ -663,7 +664,12 @@ void MoreauJeanSolver::action()
 				fallback = bcm::solver::solve(dofs, points, set);
 				fellBack = true;
 			}
-		} else fallback = bcm::solver::solve(dofs, points, set);
+		} else {
+			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
+			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
+			fallback = bcm::solver::solve(dofs, points, set);
+			if (!dumpFile.empty() && fallback.sweeps > dumpSweepsAbove) bcm::solver::writeProblem(dumpFile + "." + std::to_string(scene->iter), before);
+		}
 		solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 		const bool nlgsDecides = solver == "nlgs" || fellBack;
 		newtonIterations       = rep.sweeps;

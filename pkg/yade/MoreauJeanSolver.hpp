@@ -124,6 +124,8 @@ public:
 		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))
 		((int, sweeps, 0, Attr::readonly, "NLGS sweeps of the last step."))
 		((bool, recordHistory, false, , "Keep the NLGS convergence history of each step in :yref:`history<MoreauJeanSolver.history>` and :yref:`lawHistory<MoreauJeanSolver.lawHistory>` (a diagnostic: why a step needs many sweeps)."))
+		((std::string, dumpFile, "", , "Non-empty: the contact problem of every NLGS step that needs more than :yref:`dumpSweepsAbove<MoreauJeanSolver.dumpSweepsAbove>` sweeps is written to dumpFile.<iteration> as posed (free velocities, warm start, settings), to be solved again without YADE by build/bcm_solve_problem (docs/solver.md)."))
+		((int, dumpSweepsAbove, 1000, , "See :yref:`dumpFile<MoreauJeanSolver.dumpFile>`."))
 		((std::vector<Real>, history, , Attr::readonly, "With :yref:`recordHistory<MoreauJeanSolver.recordHistory>`: the convergence measure after each NLGS sweep of the last step (of its last solve, if a rigid fragment's check made it solve again)."))
 		((std::vector<Real>, lawHistory, , Attr::readonly, "With :yref:`recordHistory<MoreauJeanSolver.recordHistory>`: the laws' RMS residual (convergence='velocityOrResidual') after each sweep where it was tested, -1 after the others."))
 		((int, newtonIterations, 0, Attr::readonly, "'newton': Newton iterations of the last step."))

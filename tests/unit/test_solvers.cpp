@@ -1,6 +1,7 @@
 // The step solvers (NLGS and proximal Newton) on small scenes with closed-form answers, and against
 // each other: a resting stack, a pulled bonded pair, a bonded cluster hit from below.
 #include "solver/Nlgs.hpp"
+#include "solver/ProblemFile.hpp"
 #include "solver/ProximalNewton.hpp"
 #include <gtest/gtest.h>
 
@@ -348,6 +349,30 @@ TEST(Solvers, NlgsHistoryRecordsEverySweepAndLeavesTheIterationAsItWas)
 	for (size_t k = 0; k < rep.lawHistory.size(); ++k) EXPECT_EQ(rep.lawHistory[k] >= 0, k % size_t(set.residualEvery) == 0) << "sweep " << k + 1;
 	EXPECT_DOUBLE_EQ(std::min(rep.history.back(), rep.lawHistory.back() >= 0 ? rep.lawHistory.back() : 1e300), rep.residual);
 	EXPECT_GT(rep.history.front(), set.tolerance);
+}
+
+TEST(Solvers, AProblemWrittenAndReadBackSolvesBitForBitAsTheOriginal)
+{
+	Scene    s = clusterOnGround(1.0, 0.05, true);
+	Settings set;
+	set.tolerance = 1e-8;
+	set.maxSweeps = 100000;
+	set.measure   = Measure::VelocityOrResidual;
+	set.baseOrder.resize(s.points.size());
+	for (size_t k = 0; k < s.points.size(); ++k) set.baseOrder[k] = s.points.size() - 1 - k;
+	s.points[0].r = Vec3(0.1, -0.2, 0.3); // a warm start
+	const std::string path = ::testing::TempDir() + "bcm_problem_test.txt";
+	writeProblem(path, Problem { s.bodies, s.points, set, 42 });
+	Problem      read = readProblem(path);
+	const Report a    = solve(s.bodies, s.points, set);
+	const Report b    = solve(read.bodies, read.points, read.settings);
+	EXPECT_EQ(read.step, 42);
+	EXPECT_EQ(a.sweeps, b.sweeps);
+	ASSERT_EQ(s.points.size(), read.points.size());
+	for (size_t k = 0; k < s.points.size(); ++k) EXPECT_EQ(s.points[k].r, read.points[k].r) << "point " << k;
+	for (size_t k = 0; k < s.bodies.size(); ++k) EXPECT_EQ(s.bodies[k].v, read.bodies[k].v) << "body " << k;
+	std::remove(path.c_str());
+	EXPECT_THROW(readProblem(path), std::runtime_error); // gone: the error names the file
 }
 
 TEST(Solvers, NewtonKeepsBlockedAxes)

@@ -369,6 +369,37 @@ class ImpactOfAParticle(unittest.TestCase):
         self.assertEqual(budget["fracture"], budget2["fracture"])
 
 
+class Diagnostics(unittest.TestCase):
+    def test_history_and_dumped_problems_describe_the_steps_solved(self):
+        import glob
+        import os
+        import tempfile
+        O.reset()
+        p = bcm.build_particle(n_cells=12, seed=2, orientation="random")
+        bcm.scene.place_above_plane(p, gap=1e-6, velocity=(0, 0, -5.0))
+        bcm.scene.add_plane(0.0)
+        # every cell free: one solve per step (a refused rigid check solves a step twice; history keeps the last)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=5000, rigidIntact=False)
+        O.dt = 2e-7
+        s = solver()
+        with tempfile.TemporaryDirectory() as folder:
+            s.recordHistory, s.dumpFile, s.dumpSweepsAbove = True, os.path.join(folder, "step"), 20
+            hard = []
+            for _ in range(8):
+                O.step()
+                self.assertEqual(len(s.history), s.sweeps)
+                self.assertEqual(len(s.lawHistory), s.sweeps)
+                if s.sweeps > 20:
+                    hard.append((O.iter - 1, s.nPoints))
+            self.assertTrue(hard)
+            self.assertEqual(sorted(glob.glob(os.path.join(folder, "step.*"))), sorted(os.path.join(folder, "step.%d" % i) for i, _ in hard))
+            for i, points in hard:
+                with open(os.path.join(folder, "step.%d" % i)) as f:
+                    self.assertEqual(f.readline().split()[:2], ["bcm-problem", "1"])
+                    lines = f.read().splitlines()
+                self.assertIn("points %d" % points, lines)
+
+
 class WarmStartAndDomains(unittest.TestCase):
     def drop(self, material=None, cells=30, steps=30, tolerance=1e-8, **solver_options):
         O.reset()

@@ -1,0 +1,59 @@
+// Solves a contact problem written by MoreauJeanSolver.dumpFile with NLGS, and prints one JSON line: sweeps,
+// convergence, time, ns per point update.  For developing and timing solvers on the hard steps of a real impact:
+//     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
+//                             [maxSweeps=N] [anderson=N] [residualEvery=N] [repeat=N]
+// Settings not given are the step's own.
+#include "solver/Nlgs.hpp"
+#include "solver/ProblemFile.hpp"
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+using namespace bcm::solver;
+
+int main(int argc, char** argv)
+{
+	if (argc < 2) {
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [residualEvery=N] [repeat=N]\n", argv[0]);
+		return 2;
+	}
+	try {
+		const Problem problem  = readProblem(argv[1]);
+		Settings      settings = problem.settings;
+		int           repeat   = 1;
+		const std::map<std::string, Measure> measures { { "velocity", Measure::Velocity }, { "impulse", Measure::Impulse }, { "residual", Measure::Residual }, { "velocityOrResidual", Measure::VelocityOrResidual } };
+		for (int k = 2; k < argc; ++k) {
+			const std::string arg = argv[k];
+			const size_t      eq  = arg.find('=');
+			const std::string key = arg.substr(0, eq), value = eq == std::string::npos ? "" : arg.substr(eq + 1);
+			if (key == "tolerance") settings.tolerance = std::stod(value);
+			else if (key == "measure" && measures.count(value)) settings.measure = measures.at(value);
+			else if (key == "maxSweeps") settings.maxSweeps = std::stoi(value);
+			else if (key == "anderson") settings.andersonDepth = std::stoi(value);
+			else if (key == "residualEvery") settings.residualEvery = std::stoi(value);
+			else if (key == "repeat") repeat = std::max(1, std::stoi(value));
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, residualEvery, repeat)");
+		}
+		Report rep;
+		double seconds = 0;
+		for (int k = 0; k < repeat; ++k) {
+			std::vector<BodyDofs> bodies = problem.bodies;
+			std::vector<Point>    points = problem.points;
+			const auto            t0     = std::chrono::steady_clock::now();
+			rep                          = solve(bodies, points, settings);
+			seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+		}
+		seconds /= repeat;
+		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f}\n",
+		            problem.step, problem.points.size(), problem.bodies.size(), rep.sweeps, rep.converged ? "true" : "false", rep.residual, seconds,
+		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0.);
+	} catch (const std::exception& e) {
+		std::fprintf(stderr, "bcm_solve_problem: %s\n", e.what());
+		return 1;
+	}
+	return 0;
+}
