@@ -33,7 +33,8 @@ CONFIGS = {
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
-    "velocity": ({"convergence": "velocity"}, "the former default (to 2026-12-18): NLGS stopped by its sweep's corrections only, not also by the laws' residual"),
+    "velocity": ({"convergence": "velocity"}, "NLGS stopped by its sweep's corrections only, not also by the laws' residual (the default until 2026-12-18)"),
+    "compression": ({"compression_passes": 1}, "NLGS with one more pass over the points carrying compression after each sweep"),
 }
 
 parser = argparse.ArgumentParser(prog="bench_impact.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -7,7 +7,7 @@ For the default impact and a harder one (faster, optionally more cells), for eac
   * a reference with a tight NLGS tolerance and a high sweep limit;
   * numerical knobs at the default δt, one at a time from the defaults: the tolerance (sweep limit
     3000), the sweep limit (at a tolerance of 1e-6), warm start off, sweep order, relaxation, Anderson
-    acceleration off, points per interface, the stopping rule (convergence: corrections only, residual only); each run stops 60 µs after contact (END_TIME; interfaces
+    acceleration off, points per interface, the stopping rule (convergence: corrections only, residual only), a pass more over the points carrying compression; each run stops 60 µs after contact (END_TIME; interfaces
     stop failing at ~40 µs) and is compared with the reference at that instant on D_w, η, e_k², N_f,
     W_k⁺ and the largest penetration;
   * the end criterion's window (0.125 to 1 D/v, full runs), against the longest;
@@ -45,7 +45,8 @@ KNOBS = (
        ("sweep_order", "alternating", ["--sweep-order", "alternating"]), ("sweep_order", "random", ["--sweep-order", "random"]),
        ("relaxation", "0.8", ["--relaxation", "0.8"]), ("relaxation", "1.2", ["--relaxation", "1.2"]),
        ("anderson", "0", ["--anderson", "0"]), ("points_per_interface", "6", ["--points-per-interface", "6"]),
-       ("convergence", "velocity", ["--convergence", "velocity"]), ("convergence", "residual", ["--convergence", "residual"])]
+       ("convergence", "velocity", ["--convergence", "velocity"]), ("convergence", "residual", ["--convergence", "residual"]),
+       ("compression_passes", "1", ["--compression-passes", "1"])]
 )
 WINDOWS = (0.125, 0.25, 0.5, 1.0)   # × D/v, with the quiet end criterion; compared with the longest
 DT_FACTORS = (0.1, 0.3, 3.0, 10.0)  # × the default δt (1 is the "default" run)

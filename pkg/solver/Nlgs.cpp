@@ -81,14 +81,30 @@ namespace solver {
 		}
 
 		// One Gauss–Seidel sweep; returns the sweep's convergence measure (numerator, denominator).
-		std::pair<double, double> sweepOnce(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, bool backward, const Settings& settings)
+		bool carriesCompression(const Point& p) { return p.law == Law::SignoriniCoulomb || p.r[0] > -p.tensionCap; }
+
+		// One Gauss–Seidel sweep, then settings.compressionPasses passes over the points it left carrying compression
+		// (collected in `held`, kept by the caller so that no sweep allocates); returns the measure over all of them
+		// (numerator, denominator) and adds the updates made to `updates`.
+		std::pair<double, double> sweepOnce(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, bool backward, const Settings& settings, std::vector<size_t>& held, long& updates)
 		{
-			double change = 0, size = 0;
+			double     change = 0, size = 0;
+			const bool passes = settings.compressionPasses > 0;
+			held.clear();
 			for (size_t k = 0; k < order.size(); ++k) {
-				double s = 0;
-				change += updatePoint(bodies, points[order[backward ? order.size() - 1 - k : k]], settings, s);
+				const size_t index = order[backward ? order.size() - 1 - k : k];
+				double       s     = 0;
+				change += updatePoint(bodies, points[index], settings, s);
 				size += s;
+				if (passes && carriesCompression(points[index])) held.push_back(index);
 			}
+			for (int pass = 0; pass < settings.compressionPasses; ++pass)
+				for (size_t index : held) {
+					double s = 0;
+					change += updatePoint(bodies, points[index], settings, s);
+					size += s;
+				}
+			updates += long(order.size() + size_t(std::max(0, settings.compressionPasses)) * held.size());
 			return { change, size };
 		}
 
@@ -205,14 +221,16 @@ namespace solver {
 		const bool      split        = settings.order == SweepOrder::Forward && settings.domains > 1 && !settings.bodyDomain.empty();
 		const auto      parts        = split ? splitByDomain(points, order, settings) : std::vector<std::vector<size_t>>();
 		rep.joiningPoints            = split ? int(parts.back().size()) : 0;
+		std::vector<size_t> held;
+		held.reserve(points.size());
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
 			if (settings.andersonDepth > 0) gather(points, x);
-			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, points, order, backward, settings);
+			if (split) rep.updates += long(points.size());
+			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, points, order, backward, settings, held, rep.updates);
 			if (settings.measure != Measure::Impulse) size = velocity;
 			if (settings.measure == Measure::Residual) change = squaredLawResidual(bodies, points, 1);
-			rep.updates += long(points.size());
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
 			if (settings.recordHistory) {

@@ -37,6 +37,12 @@ namespace solver {
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		int        checkEvery    = 1;   // the convergence test after every checkEvery-th sweep only (LMGC90: 50)
 		bool       recordHistory = false; // Report::history, Report::lawHistory
+		// > 0: after each sequential sweep, this many passes more over the points the sweep left carrying compression
+		// (cohesionless contacts, and intact points whose normal is not at its tension cap), in the sweep's order.
+		// The load path of an impact runs through those points (the plane's, the contacts of failed interfaces, closed
+		// interfaces); the points at their tension cap, most of a fragmenting particle's, carry a constant pull and
+		// are left to the next sweep.  Not applied to sweeps in domains.
+		int        compressionPasses = 0;
 		int        residualEvery = 8;   // VelocityOrResidual: the laws' residual tested after sweeps 1, 1 + residualEvery, ...
 		// Forward sweeps in domains: bodyDomain[id] in [0, domains) for every moving body (empty: one domain).
 		// A sweep solves the points inside each domain, the domains side by side on up to `threads` threads

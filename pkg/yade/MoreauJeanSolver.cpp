@@ -60,9 +60,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		threads        = lastValid.threads;
 		rigidAfter     = lastValid.rigidAfter;
 		rigidWakeSpeed = lastValid.rigidWakeSpeed;
+		compressionPasses = lastValid.compressionPasses;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses };
 }
 
 void MoreauJeanSolver::validate() const
@@ -76,6 +77,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.newtonRho", newtonRho, Range { 0, 1e12, true, false }, "proximal step");
 	bcm::requireInRange("MoreauJeanSolver.warmStartOrder", warmStartOrder, Range { 1, 2, false, false }, "order of the warm start");
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
+	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
 	if (solver != "newton" && solver != "nlgs")
 		throw std::invalid_argument("MoreauJeanSolver.solver = '" + solver + "' is invalid: must be 'newton' or 'nlgs'");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
@@ -594,6 +596,7 @@ void MoreauJeanSolver::action()
 		set.andersonDepth = andersonDepth;
 		set.checkEvery    = checkEvery;
 		set.recordHistory = recordHistory;
+		set.compressionPasses = compressionPasses;
 		set.measure    = convergence == "impulse"              ? bcm::solver::Measure::Impulse
 		                 : convergence == "residual"           ? bcm::solver::Measure::Residual
 		                 : convergence == "velocityOrResidual" ? bcm::solver::Measure::VelocityOrResidual

@@ -43,7 +43,8 @@ class ImpactSettings:
     laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
-    NLGS), check_every (sweeps between convergence tests; LMGC90: 50) (nlgs; warm_start both), rigid_after [s] (None or 0: never; else a fragment
+    NLGS), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
+    carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
     [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
@@ -88,6 +89,7 @@ class ImpactSettings:
     relaxation: float = 1.0
     anderson: int = 6
     check_every: int = 1
+    compression_passes: int = 0
     rigid_after: float = None
     rigid_wake_speed: float = None
     rigid_intact: bool = True
@@ -143,6 +145,7 @@ class ImpactSettings:
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
         c.check_every = checks.integer("check_every", c.check_every, 1)
+        c.compression_passes = checks.integer("compression_passes", c.compression_passes, 0, 100)
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
@@ -212,7 +215,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, checkEvery=s.check_every, theta=s.theta,
+                              andersonDepth=s.anderson, checkEvery=s.check_every, compressionPasses=s.compression_passes, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                               rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact)
     O.dt = s.dt

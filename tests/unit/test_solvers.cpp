@@ -329,6 +329,32 @@ TEST(Solvers, NlgsVelocityOrResidualIsTheVelocityIterationStoppedOnceTheLawsHold
 	}
 }
 
+TEST(Solvers, NlgsCompressionPassesReachTheSameSolutionAndCountTheirUpdates)
+{
+	// the 4×4×2 block landing on the ground, its weak points opening and slipping: the extra passes over the points
+	// carrying compression (the ground's, the closed ones) end at the solution of plain sweeps
+	for (const bool corner : { false, true }) {
+		Scene    s = clusterOnGround(1.0, 0.05, corner), t = s;
+		Settings set;
+		set.tolerance         = 1e-10;
+		set.maxSweeps         = 100000;
+		set.compressionPasses = 1;
+		const Report rep      = solve(s.bodies, s.points, set);
+		EXPECT_TRUE(rep.converged);
+		EXPECT_TRUE(solve(t.bodies, t.points, tightNlgs()).converged);
+		double worst = 0;
+		for (size_t k = 1; k < s.bodies.size(); ++k) worst = std::max({ worst, (s.bodies[k].v - t.bodies[k].v).norm(), (s.bodies[k].w - t.bodies[k].w).norm() });
+		EXPECT_LT(worst, 1e-6) << (corner ? "corner" : "flat"); // velocities of order 1
+		// every sweep updates every point once, and those carrying compression (here nearly all) once more
+		EXPECT_GT(rep.updates, long(rep.sweeps) * long(s.points.size()));
+		EXPECT_LE(rep.updates, 2 * long(rep.sweeps) * long(s.points.size()));
+		Scene u = clusterOnGround(1.0, 0.05, corner);
+		set.compressionPasses = 0;
+		const Report plain    = solve(u.bodies, u.points, set);
+		EXPECT_EQ(plain.updates, long(plain.sweeps) * long(u.points.size()));
+	}
+}
+
 TEST(Solvers, NlgsHistoryRecordsEverySweepAndLeavesTheIterationAsItWas)
 {
 	Scene    s = clusterOnGround(1.0, 0.05), t = s;

@@ -70,6 +70,13 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["end_criterion"], "quiet")
         self.assertNotEqual(r["sweeps_total"], small_impact(6.0)["sweeps_total"])  # another stopping rule, not the default's
 
+    def test_compression_passes_reach_the_solver_and_close_the_budget(self):
+        r = run(ImpactSettings(velocity=6.0, compression_passes=1, **SMALL), progress=None)
+        self.assertEqual(O.engines[-1].compressionPasses, 1)
+        self.assertLess(r["energy_closure_error"], 1e-9)
+        self.assertEqual(r["end_criterion"], "quiet")
+        self.assertNotEqual(r["sweeps_total"], small_impact(6.0)["sweeps_total"])  # another iteration than the default's
+
     def test_both_surface_conventions_are_reported(self):
         r = small_impact(10.0, seed=2)
         self.assertGreater(r["D_w"], 0)
@@ -109,7 +116,7 @@ class Outputs(unittest.TestCase):
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
                              (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
-                             (dict(convergence="energy"), "convergence")):
+                             (dict(convergence="energy"), "convergence"), (dict(compression_passes=-1), "compression_passes")):
             with self.assertRaises(ValueError) as e:
                 ImpactSettings(**kwargs).checked()
             self.assertTrue(str(e.exception).startswith(name + " "), str(e.exception))

@@ -767,7 +767,8 @@ class SolverSettings(unittest.TestCase):
         for name, value, text in (("theta", 0.0, "(0, 1]"), ("theta", 1.5, "(0, 1]"), ("tolerance", -1e-6, "(0, inf)"),
                                   ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)"), ("warmStartOrder", 3, "[1, 2]"),
                                   ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,"),
-                                  ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)")):
+                                  ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)"), ("compressionPasses", -1, "[0, 100]"),
+                                  ("compressionPasses", 101, "[0, 100]")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
