@@ -80,7 +80,8 @@ namespace solver {
 			});
 		}
 
-		// One Gauss–Seidel sweep; returns the sweep's convergence measure (numerator, denominator).
+		// What the compression passes revisit: contacts, and intact points whose normal impulse is not held at its
+		// tension cap (there it is a given pull, whatever the velocities).
 		bool carriesCompression(const Point& p) { return p.law == Law::SignoriniCoulomb || p.r[0] > -p.tensionCap; }
 
 		// One Gauss–Seidel sweep, then settings.compressionPasses passes over the points it left carrying compression
