@@ -86,6 +86,9 @@ add("--landing", default=D.landing, choices=("random", "vertex", "edge", "face")
     help="orientation: random from the seed (default), or an icosahedron's vertex, edge or face down")
 add("--vtk", metavar="DIR", help="ParaView snapshots every --vtk-every steps into DIR (open DIR/run.pvd)")
 add("--vtk-every", type=int, default=20, help="steps between snapshots (default %(default)s)")
+add("--dump", metavar="DIR", help="write the contact problem of every step above --dump-above NLGS sweeps into DIR, "
+    "to be solved again by build/bcm_solve_problem (docs/solver.md)")
+add("--dump-above", type=int, default=1000, help="sweeps above which a step is written by --dump (default %(default)s)")
 add("--out", metavar="FILE.json", help="write the JSON here (default: stdout)")
 add("--plot", metavar="FILE.png", help="also plot the energy budget over time into this PNG")
 add("--history", type=int, default=0, metavar="K", help="record the energies every K steps in the JSON (default: off; 10 with --plot)")
@@ -125,12 +128,13 @@ try:
         bcm.checks.non_negative("--psi", args.psi)
     bcm.checks.integer("--vtk-every", args.vtk_every, 1)
     bcm.checks.integer("--history", args.history, 0)
+    bcm.checks.integer("--dump-above", args.dump_above, 0)
 except (ValueError, TypeError) as e:
     name = str(e).split(" ")[0]
     fail("%s%s" % ("" if name.startswith("--") else "--%s: " % name.replace("_", "-"), e))
 
 history_every = args.history or (10 if args.plot else 0)
-result = run(settings, history_every=history_every, vtk_dir=args.vtk, vtk_every=args.vtk_every)
+result = run(settings, history_every=history_every, vtk_dir=args.vtk, vtk_every=args.vtk_every, dump_dir=args.dump, dump_above=args.dump_above)
 text = json.dumps(result, allow_nan=False)
 if args.out:
     with open(args.out, "w") as f:

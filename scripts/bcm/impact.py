@@ -7,6 +7,7 @@ when the impact is over (see `ImpactSettings.quiet`), and returns one flat dict 
 """
 import dataclasses
 import math
+import os
 import sys
 import time
 
@@ -197,11 +198,13 @@ class _Progress:
             self.last = now
 
 
-def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_every=20):
+def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_every=20, dump_dir=None, dump_above=1000):
     """Runs one impact in a fresh scene (O.reset()) and returns its results (a flat dict, see README).
 
     history_every > 0 records the energy terms every that many steps under "history"; vtk_dir: ParaView
-    snapshots every vtk_every steps (and of the first and last state) into that folder."""
+    snapshots every vtk_every steps (and of the first and last state) into that folder; dump_dir: the contact
+    problem of every step that needs more than dump_above NLGS sweeps, as posed, into dump_dir/step.<iteration>
+    (MoreauJeanSolver.dumpFile), to be solved again by build/bcm_solve_problem."""
     s = (settings or ImpactSettings()).checked()
     wall0 = time.perf_counter()
     O.reset()
@@ -222,6 +225,11 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     O.trackEnergy = True
     O.timingEnabled = True
     solver = O.engines[-1]
+    if dump_dir:
+        os.makedirs(dump_dir, exist_ok=True)
+        if not os.access(dump_dir, os.W_OK):
+            raise ValueError("dump_dir = %r: the folder cannot be written" % (dump_dir,))
+        solver.dumpFile, solver.dumpSweepsAbove = os.path.join(dump_dir, "step"), checks.integer("dump_above", dump_above, 0)
     W_k_minus = 0.5 * particle.mass * s.velocity ** 2
     valid = validity(s.Cn, s.Ct, s.Gfn, s.Gft, particle.volume, particle.n_cells)
     if valid["validity_warning"]:

@@ -77,6 +77,18 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["end_criterion"], "quiet")
         self.assertNotEqual(r["sweeps_total"], small_impact(6.0)["sweeps_total"])  # another iteration than the default's
 
+    def test_hard_steps_are_written_for_replay(self):
+        with tempfile.TemporaryDirectory() as d:
+            folder = os.path.join(d, "steps")
+            r = run(ImpactSettings(velocity=6.0, end_time=4e-6, **SMALL), progress=None, dump_dir=folder, dump_above=50)
+            self.assertEqual(O.engines[-1].dumpSweepsAbove, 50)
+            written = os.listdir(folder)
+            self.assertTrue(written)
+            self.assertTrue(all(name.startswith("step.") for name in written), written)
+            self.assertLess(len(written), r["steps"] + 1)
+            with self.assertRaises(TypeError):
+                run(ImpactSettings(velocity=6.0, end_time=4e-7, **SMALL), progress=None, dump_dir=folder, dump_above=1.5)
+
     def test_both_surface_conventions_are_reported(self):
         r = small_impact(10.0, seed=2)
         self.assertGreater(r["D_w"], 0)
