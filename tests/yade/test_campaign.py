@@ -69,7 +69,7 @@ class CampaignFiles(unittest.TestCase):
                            capture_output=True, text=True)
         options = set(re.findall(r"(?m)^\s+--([A-Za-z][\w-]*)", p.stdout))
         self.assertIn("velocity", options, p.stdout)
-        outputs = {"seed", "vtk", "vtk-every", "out", "plot", "history", "help"}  # seeds separate; outputs are the campaign's
+        outputs = {"seed", "vtk", "vtk-every", "dump", "dump-above", "out", "plot", "history", "help"}  # seeds separate; outputs are the campaign's
         expected = {o.replace("-", "_") for o in options - outputs}
         expected = {"warm_start" if o == "no_warm_start" else o for o in expected}
         self.assertEqual(set(campaigns.OPTIONS), expected, "bcmpost.campaigns.OPTIONS is out of step with impact.py's options")
