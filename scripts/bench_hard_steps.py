@@ -44,7 +44,7 @@ def write_steps(out, case, end_time, above):
 
 
 def replay(folder, config):
-    total = {"problems": 0, "sweeps": 0, "capped": 0, "seconds": 0.0, "updates_ns": 0.0}
+    total = {"problems": 0, "sweeps": 0, "capped": 0, "seconds": 0.0}
     for path in sorted(glob.glob(os.path.join(folder, "step.*")), key=lambda p: int(p.rsplit(".", 1)[1])):
         done = subprocess.run([TOOL, path] + config.split(), capture_output=True, text=True)
         if done.returncode != 0:

@@ -49,7 +49,7 @@ namespace law {
 			const double u = e[0] * p1, v = e[1] * p0;
 			const double N2 = u * u + v * v;
 			const double step = N2 * (p0 * p1 - std::sqrt(N2) * inverseRadius) / (e[0] * e[0] * p1 * p1 * p1 + e[1] * e[1] * p0 * p0 * p0);
-			if (lambda - step < std::max(lower, 0.) && lower < 0) lower = std::max(0., d.norm() * inverseRadius - largest);
+			if (lower < 0 && lambda - step < 0) lower = std::max(0., d.norm() * inverseRadius - largest);
 			lambda = std::max(lower, lambda - step);
 			// quadratic convergence: the error after a step of δ is O(δ²), round-off once δ is 1e-9 relative
 			if (std::abs(step) <= 1e-9 * (lambda + largest)) break;

@@ -1,5 +1,8 @@
 """Moreau–Jean solver: closed-form cases, with NLGS and with the proximal Newton solver."""
+import glob
 import math
+import os
+import tempfile
 import unittest
 
 from yade import O
@@ -371,9 +374,6 @@ class ImpactOfAParticle(unittest.TestCase):
 
 class Diagnostics(unittest.TestCase):
     def test_history_and_dumped_problems_describe_the_steps_solved(self):
-        import glob
-        import os
-        import tempfile
         O.reset()
         p = bcm.build_particle(n_cells=12, seed=2, orientation="random")
         bcm.scene.place_above_plane(p, gap=1e-6, velocity=(0, 0, -5.0))
