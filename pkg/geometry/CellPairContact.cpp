@@ -88,6 +88,19 @@ namespace geometry {
 			return out;
 		}
 
+		// The few vertices of a shape farthest along sign·n (sign -1: largest n·x first), in a fixed order.
+		std::vector<int> nearestAlong(const ConvexShape& s, const Vec3& n, double sign)
+		{
+			constexpr size_t  few = 3;
+			std::vector<int>  ids(s.vertices.size());
+			std::vector<double> key(s.vertices.size());
+			for (size_t k = 0; k < ids.size(); ++k) ids[k] = int(k), key[k] = sign * n.dot(s.vertices[k]);
+			const size_t m = std::min(few, ids.size());
+			std::partial_sort(ids.begin(), ids.begin() + long(m), ids.end(), [&](int a, int b) { return key[size_t(a)] < key[size_t(b)] || (key[size_t(a)] == key[size_t(b)] && a < b); });
+			ids.resize(m);
+			return ids;
+		}
+
 		double cross2(const Vec2& o, const Vec2& a, const Vec2& b) { return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x(); }
 
 		// Convex hull (counter-clockwise, no collinear points) of 2-D points; 1 or 2 points for a vertex or
@@ -229,7 +242,7 @@ namespace geometry {
 		}
 	}
 
-	PairContact cellPairContact(const ConvexShape& shapeA, const ConvexShape& shapeB, double alert, const Vec3* hint)
+	PairContact cellPairContact(const ConvexShape& shapeA, const ConvexShape& shapeB, double alert, const Vec3* hint, bool pruneEdgePairs)
 	{
 		const ConvexShape A = canonical(shapeA), B = canonical(shapeB);
 		PairContact       out;
@@ -263,9 +276,47 @@ namespace geometry {
 		const Faces fA = facesOf(A), fB = facesOf(B);
 		for (const Faces* f : { &fA, &fB })
 			for (const Vec3& n : f->normals) tryAxis(n);
-		if (bestSep <= alert)
+		if (bestSep <= alert) {
+			// The edge pairs' axes (~1,500 per pair of cells, the bulk of a contact's detection) are evaluated in full only
+			// where the separation along them of a few vertices could beat the best axis so far: those of each cell
+			// nearest the other along that axis.  Any subset of the vertices bounds the separation from above (min over B
+			// only grows, max over A only shrinks, and so do their rounded values, computed as separationAlong's), so
+			// no axis the exhaustive search would have taken is skipped: the same contact, bit for bit.
+			// Before that, the same bound on the unnormalised axis m, without its square root and division: skipped only
+			// where it clears the best by far more than the rounding of either form (|m|₁/√3 <= |m| <= |m|₁).
+			const std::vector<int> nearA = nearestAlong(A, best, -1), nearB = nearestAlong(B, best, +1);
+			const Vec3             d     = cb - ca;
+			double                 scale = size;
+			for (const ConvexShape* c : { &A, &B })
+				for (const Vec3& v : c->vertices) scale = std::max(scale, v.cwiseAbs().maxCoeff());
+			const double slack = 1e-9 * scale;
 			for (const auto& a : fA.edges)
-				for (const auto& b : fB.edges) tryAxis((A.vertices[a.second] - A.vertices[a.first]).cross(B.vertices[b.second] - B.vertices[b.first]));
+				for (const auto& b : fB.edges) {
+					Vec3 n = (A.vertices[a.second] - A.vertices[a.first]).cross(B.vertices[b.second] - B.vertices[b.first]);
+					if (pruneEdgePairs) {
+						const double l1 = n.cwiseAbs().sum(), towards = n.dot(d);
+						if (std::abs(towards) > slack * l1 && l1 > 2e-12 * size * size) {
+							const double sign = towards < 0 ? -1 : 1;
+							double       maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
+							for (int k : nearA) maxA = std::max(maxA, sign * n.dot(A.vertices[size_t(k)]));
+							for (int k : nearB) minB = std::min(minB, sign * n.dot(B.vertices[size_t(k)]));
+							if (minB - maxA < bestSep * (bestSep >= 0 ? l1 / std::sqrt(3.) : l1) - slack * l1) continue;
+						}
+					}
+					const double len = n.norm();
+					if (!(len > 1e-12 * size * size)) continue;
+					n /= len;
+					if (n.dot(cb - ca) < 0) n = -n;
+					if (pruneEdgePairs) {
+						double maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
+						for (int k : nearA) maxA = std::max(maxA, n.dot(A.vertices[size_t(k)]));
+						for (int k : nearB) minB = std::min(minB, n.dot(B.vertices[size_t(k)]));
+						if (minB - maxA <= bestSep) continue;
+					}
+					const double sep = separationAlong(A, B, n);
+					if (sep > bestSep) bestSep = sep, best = n;
+				}
+		}
 		out.normal     = best;
 		out.separation = bestSep;
 		if (bestSep > alert) return out;

@@ -26,8 +26,10 @@ namespace geometry {
 	// a lower bound of their distance, whatever the axis.
 	double separationAlong(const ConvexShape& A, const ConvexShape& B, const Vec3& n);
 
-	// `hint`: the previous step's normal, tried first (a persistent contact keeps its plane).
-	PairContact cellPairContact(const ConvexShape& A, const ConvexShape& B, double alert, const Vec3* hint = nullptr);
+	// `hint`: the previous step's normal, tried first (a persistent contact keeps its plane).  pruneEdgePairs: the
+	// edge pairs' axes whose separation is bounded below the best so far are not evaluated (the same result as
+	// evaluating every one, which `false` does: for tests).
+	PairContact cellPairContact(const ConvexShape& A, const ConvexShape& B, double alert, const Vec3* hint = nullptr, bool pruneEdgePairs = true);
 
 } // namespace geometry
 } // namespace bcm

@@ -3,6 +3,7 @@
 #include "geometry/MassProperties.hpp"
 #include "solver/Nlgs.hpp"
 #include <gtest/gtest.h>
+#include <random>
 
 using namespace bcm::geometry;
 
@@ -302,4 +303,72 @@ TEST(CarryKeys, PointsKeepTheirIdentityWhateverTheOrder)
 	const std::vector<int> far = carryKeys(old, oldKeys, { Vec3(0.6, 0.6, 0), Vec3(0.6, 0.9, 0) }, 3);
 	EXPECT_EQ(far, (std::vector<int> { 4, 6 }));
 	EXPECT_EQ(carryKeys({}, {}, { Vec3(0, 0, 0), Vec3(1, 0, 0) }, 2), (std::vector<int> { 2, 3 }));
+}
+
+// The edge pairs' axes are skipped where a bound of their separation cannot beat the best axis so far;
+// the contact must be the exhaustive search's, bit for bit, for cells of a real tessellation in any placement
+// (overlapping, touching, apart by less than the alert distance, apart).
+TEST(CellPairContact, BoundedEdgeAxesGiveTheExhaustiveSearchsContact)
+{
+	std::mt19937                           rng(7);
+	std::uniform_real_distribution<double> unit(-1, 1);
+	std::vector<Vec3>                      seeds, box;
+	for (int k = 0; k < 40; ++k) seeds.push_back(Vec3(unit(rng), unit(rng), unit(rng)));
+	for (int k = 0; k < 8; ++k) box.push_back(Vec3(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1));
+	const Tessellation t = tessellateConvexHull(seeds, box);
+	auto shapeOf = [](const Cell& c, const Eigen::Matrix3d& R, const Vec3& shift) {
+		ConvexShape s;
+		for (const Vec3& v : c.vertices) s.vertices.push_back(R * (v - c.centroid) + shift);
+		for (const auto& f : c.faces)
+			for (size_t k = 1; k + 1 < f.size(); ++k) s.triangles.push_back({ f[0], f[k], f[k + 1] });
+		return s;
+	};
+	int overlapping = 0, touching = 0;
+	for (int trial = 0; trial < 3000; ++trial) {
+		const Cell& a = t.cells[size_t(trial) % t.cells.size()];
+		const Cell& b = t.cells[size_t(trial * 7 + 3) % t.cells.size()];
+		const Eigen::Matrix3d Ra = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+		const Eigen::Matrix3d Rb = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+		const ConvexShape     A  = shapeOf(a, Ra, Vec3::Zero());
+		double                ra = 0, rb = 0;
+		for (const Vec3& v : a.vertices) ra = std::max(ra, (v - a.centroid).norm());
+		for (const Vec3& v : b.vertices) rb = std::max(rb, (v - b.centroid).norm());
+		const Vec3        direction = Vec3(unit(rng), unit(rng), unit(rng)).normalized();
+		const ConvexShape B         = shapeOf(b, Rb, direction * (ra + rb) * (0.3 + 0.8 * (unit(rng) + 1) / 2));
+		const double      alert     = 0.02 * (ra + rb);
+		const PairContact pruned = cellPairContact(A, B, alert, nullptr, true), all = cellPairContact(A, B, alert, nullptr, false);
+		ASSERT_EQ(pruned.touching, all.touching) << "trial " << trial;
+		ASSERT_EQ(pruned.separation, all.separation) << "trial " << trial;
+		ASSERT_EQ((pruned.normal - all.normal).norm(), 0) << "trial " << trial;
+		ASSERT_EQ(pruned.pointsA.size(), all.pointsA.size()) << "trial " << trial;
+		for (size_t k = 0; k < all.pointsA.size(); ++k) ASSERT_EQ((pruned.pointsA[k] - all.pointsA[k]).norm(), 0) << "trial " << trial;
+		overlapping += all.separation <= 0;
+		touching += all.touching;
+	}
+	EXPECT_GT(overlapping, 300); // the pruned branch was exercised
+	EXPECT_GT(touching, overlapping);
+}
+
+// The velocity floor adds F² per point to the measure's denominator, nothing else: the same sweeps, each measured
+// 1/sqrt(1 + F²) of the plain measure on a chain whose points' reference velocities are all of norm 1, so the
+// iteration stops at the first sweep below tolerance·sqrt(1 + F²).
+TEST(Nlgs, TheVelocityFloorScalesTheMeasureAndStopsSooner)
+{
+	using namespace bcm::solver;
+	Settings s;
+	s.tolerance     = 1e-6;
+	s.maxSweeps     = 20000;
+	s.andersonDepth = 0;
+	s.recordHistory = true;
+	std::vector<BodyDofs> plainBodies, flooredBodies;
+	auto                  plain = chain(plainBodies, 20), floored = chain(flooredBodies, 20);
+	const Report          a     = solve(plainBodies, plain, s);
+	s.velocityFloor             = 3;
+	const Report b              = solve(flooredBodies, floored, s);
+	ASSERT_TRUE(a.converged);
+	ASSERT_TRUE(b.converged);
+	ASSERT_LT(b.sweeps, a.sweeps);
+	for (int k = 0; k < b.sweeps; ++k) EXPECT_NEAR(b.history[size_t(k)], a.history[size_t(k)] / std::sqrt(10.), 1e-12 * a.history[size_t(k)]);
+	EXPECT_GT(a.history[size_t(b.sweeps - 2)], s.tolerance * std::sqrt(10.) * (1 - 1e-12)); // not earlier
+	EXPECT_LE(a.history[size_t(b.sweeps - 1)], s.tolerance * std::sqrt(10.) * (1 + 1e-12));
 }
