@@ -48,6 +48,7 @@ KNOBS = (
        ("convergence", "velocity", ["--convergence", "velocity"]), ("convergence", "residual", ["--convergence", "residual"]),
        ("compression_passes", "1", ["--compression-passes", "1"])]
 )
+VELOCITY_FLOORS = (0.0, 0.01, 0.05)  # × the impact velocity (the default: impact.VELOCITY_FLOOR)
 WINDOWS = (0.125, 0.25, 0.5, 1.0)   # × D/v, with the quiet end criterion; compared with the longest
 DT_FACTORS = (0.1, 0.3, 3.0, 10.0)  # × the default δt (1 is the "default" run)
 
@@ -74,6 +75,8 @@ def plan(args):
             tasks.append(((case, seed, "reference", "-"), fixed + REFERENCE))
             for knob, value, options in KNOBS:
                 tasks.append(((case, seed, knob, value), fixed + options))
+            for fraction in VELOCITY_FLOORS:  # in m/s, so as a fraction of the case's velocity
+                tasks.append(((case, seed, "velocity_floor", "%g v" % fraction), fixed + ["--velocity-floor", repr(fraction * v)]))
             for w in WINDOWS:
                 tasks.append(((case, seed, "window", "%g" % w), common + ["--window", repr(w * 1e-3 / v)]))
             for f in DT_FACTORS:

@@ -61,9 +61,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		rigidAfter     = lastValid.rigidAfter;
 		rigidWakeSpeed = lastValid.rigidWakeSpeed;
 		compressionPasses = lastValid.compressionPasses;
+		velocityFloor     = lastValid.velocityFloor;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor };
 }
 
 void MoreauJeanSolver::validate() const
@@ -78,6 +79,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.warmStartOrder", warmStartOrder, Range { 1, 2, false, false }, "order of the warm start");
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
+	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
 	if (solver != "newton" && solver != "nlgs")
 		throw std::invalid_argument("MoreauJeanSolver.solver = '" + solver + "' is invalid: must be 'newton' or 'nlgs'");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
@@ -605,7 +607,7 @@ void MoreauJeanSolver::action()
 			Real fastest = 0;
 			for (const auto& b : *scene->bodies)
 				if (b && steps[b->id].dynamic) fastest = std::max(fastest, steps[b->id].vFree.norm());
-			set.velocityFloor = 1e-9 * fastest;
+			set.velocityFloor = std::max(Real(1e-9 * fastest), velocityFloor);
 		}
 		set.order      = sweepOrder == "forward" ? bcm::solver::SweepOrder::Forward
 		                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);

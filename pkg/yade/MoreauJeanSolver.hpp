@@ -54,8 +54,9 @@ private:
 		int         maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter;
 		Real        rigidWakeSpeed;
 		int         compressionPasses;
+		Real        velocityFloor;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
@@ -100,6 +101,7 @@ public:
 		((Real, theta, 0.5, Attr::triggerPostLoad, "θ of the position update x⁺ = x⁻ + h[(1-θ)v⁻ + θv⁺], in (0, 1]."))
 		((std::string, solver, "nlgs", Attr::triggerPostLoad, "Solver of each step's contact problem: 'nlgs' (nonlinear Gauss–Seidel) or 'newton' (proximal point + semismooth Newton in body velocities, sparse Cholesky; on a step where it does not converge within :yref:`maxIterations<MoreauJeanSolver.maxIterations>`, NLGS solves the step from the same warm start)."))
 		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "Solver tolerance, > 0: for 'newton' on the RMS natural residual of the laws relative to the RMS free relative velocity; for 'nlgs' on the measure chosen by :yref:`convergence<MoreauJeanSolver.convergence>`."))
+		((Real, velocityFloor, 0, Attr::triggerPostLoad, "[m/s], >= 0: the least reference velocity of a point in the convergence measures (added in quadrature to its free relative velocity), so that a step whose free relative velocities are small against the scene's velocity scale (fragments resting or in flight after an impact) is solved to tolerance·velocityFloor, not to a tolerance relative to its own tiny velocities, which NLGS only reaches through a slow mode that hardly changes the solution (docs/benchmarks.md, 'The quiet phase'). 0 (default): no floor (only round-off guards); impact.py sets 0.02 × the impact velocity."))
 		((int, maxIterations, 30, Attr::triggerPostLoad, "'newton': largest number of Newton iterations per step (over all proximal iterations), >= 1; beyond it NLGS solves the step."))
 		((Real, newtonRho, 1e4, Attr::triggerPostLoad, "'newton': proximal step of each point in units of its compliance, ρ_α = newtonRho / W_α,nn, > 0. Larger: fewer proximal iterations, stiffer Newton systems."))
 		((std::string, convergence, "velocityOrResidual", Attr::triggerPostLoad, "Convergence measure of a sweep: 'velocityOrResidual' (default) — the 'velocity' iteration, stopped as soon as either its measure or the 'residual' one (tested after sweeps 1, 9, 17, ...) is below the tolerance: measured over seeds 0-2 of the default impact, 0.35 of the sweeps of 'velocity' and 15 capped steps instead of 168; 'velocity' — sqrt(Σ|W_α Δr_α|² / Σ|u_free,α|²), the relative-velocity corrections the sweep still made against the free relative velocities the impulses correct; or 'impulse' — sqrt(Σ|Δr|²/Σ|r|²), much stricter on intact particles, whose impulses are not unique (statically indeterminate) and drift along self-stress states after the motion has converged; or 'residual' — sqrt(Σ|e_α|² / Σ|u_free,α|²), e_α the natural residual of each point's law at the velocities after the sweep (zero exactly when every law holds; blind to that drift; one more pass over the points per sweep)."))

@@ -23,6 +23,10 @@ from bcmpost.quantities import (VALIDITY_RATIO, collision_duration, impact_quant
                                  normalised_stress, validity)
 
 GRAVITY = 9.81
+#: velocity_floor's default, as a fraction of the impact velocity: the convergence measures' least reference velocity
+#: per point (MoreauJeanSolver.velocityFloor), so that the steps after the fracture, whose free relative velocities are
+#: small, are solved to tol times this instead of tol times their own (docs/benchmarks.md, "The quiet phase")
+VELOCITY_FLOOR = 0.02
 
 
 #: MoreauJeanSolver.convergence's values: NLGS stopped on its sweep's corrections, its impulses' change, the laws'
@@ -45,7 +49,9 @@ class ImpactSettings:
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
-    carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), rigid_after [s] (None or 0: never; else a fragment
+    carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), velocity_floor [m/s] (None:
+    VELOCITY_FLOOR × velocity; the least reference velocity of a point in the convergence measures,
+    MoreauJeanSolver.velocityFloor: the steps after the fracture are then solved to tol times it; both solvers), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
     [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
@@ -91,6 +97,7 @@ class ImpactSettings:
     anderson: int = 6
     check_every: int = 1
     compression_passes: int = 0
+    velocity_floor: float = None
     rigid_after: float = None
     rigid_wake_speed: float = None
     rigid_intact: bool = True
@@ -147,6 +154,8 @@ class ImpactSettings:
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
         c.check_every = checks.integer("check_every", c.check_every, 1)
         c.compression_passes = checks.integer("compression_passes", c.compression_passes, 0, 100)
+        c.velocity_floor = (VELOCITY_FLOOR * c.velocity if c.velocity_floor is None
+                            else checks.non_negative("velocity_floor", c.velocity_floor))
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
@@ -218,7 +227,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, checkEvery=s.check_every, compressionPasses=s.compression_passes, theta=s.theta,
+                              andersonDepth=s.anderson, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                               rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact)
     O.dt = s.dt

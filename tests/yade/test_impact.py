@@ -77,6 +77,17 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["end_criterion"], "quiet")
         self.assertNotEqual(r["sweeps_total"], small_impact(6.0)["sweeps_total"])  # another iteration than the default's
 
+    def test_the_velocity_floor_follows_the_impact_velocity_and_can_be_set(self):
+        r = small_impact(6.0)
+        self.assertEqual(r["velocity_floor"], 0.02 * 6.0)
+        loose = run(ImpactSettings(velocity=6.0, velocity_floor=1.0, **SMALL), progress=None)
+        self.assertEqual(O.engines[-1].velocityFloor, 1.0)
+        self.assertLess(loose["energy_closure_error"], 1e-9)
+        self.assertLess(loose["sweeps_total"], r["sweeps_total"])  # solved to tol times a larger velocity
+        with self.assertRaises(ValueError) as ctx:
+            ImpactSettings(velocity_floor=-1.0).checked()
+        self.assertIn("velocity_floor", str(ctx.exception))
+
     def test_hard_steps_are_written_for_replay(self):
         with tempfile.TemporaryDirectory() as d:
             folder = os.path.join(d, "steps")
