@@ -18,7 +18,7 @@ using namespace bcm::solver;
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -26,6 +26,7 @@ int main(int argc, char** argv)
 		Settings      settings = problem.settings;
 		int           repeat   = 1;
 		const std::map<std::string, Measure> measures { { "velocity", Measure::Velocity }, { "impulse", Measure::Impulse }, { "residual", Measure::Residual }, { "velocityOrResidual", Measure::VelocityOrResidual } };
+		const std::map<std::string, SweepOrder> orders { { "forward", SweepOrder::Forward }, { "alternating", SweepOrder::Alternating }, { "random", SweepOrder::Random } };
 		for (int k = 2; k < argc; ++k) {
 			const std::string arg = argv[k];
 			const size_t      eq  = arg.find('=');
@@ -37,8 +38,10 @@ int main(int argc, char** argv)
 			else if (key == "residualEvery") settings.residualEvery = std::stoi(value);
 			else if (key == "compressionPasses") settings.compressionPasses = std::stoi(value);
 			else if (key == "velocityFloor") settings.velocityFloor = std::stod(value);
+			else if (key == "order" && orders.count(value)) settings.order = orders.at(value);
+			else if (key == "relaxation") settings.relaxation = std::stod(value);
 			else if (key == "repeat") repeat = std::max(1, std::stoi(value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, residualEvery, compressionPasses, velocityFloor, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, residualEvery, compressionPasses, velocityFloor, order, relaxation, repeat)");
 		}
 		Report rep;
 		double seconds = 0;
