@@ -430,6 +430,7 @@ void MoreauJeanSolver::action()
 	std::vector<RigidFragment>  rigid;
 	std::vector<int>            solverIndex(nb);
 	std::vector<Point>          points;
+	points.reserve(size_t(nPoints) + size_t(nPoints) / 4 + 16); // about last step's: no regrowth of 640-byte points
 	std::vector<Group>          groups;
 	std::vector<Vec3>           uFree; // local velocities at the free state, for the impulses' work
 	std::vector<InnerInterface> inner; // intact interfaces inside checked rigid fragments
