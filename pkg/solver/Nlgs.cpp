@@ -14,15 +14,18 @@ namespace solver {
 			const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
 			const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, &p.hints)
 			                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
-			const Vec3 dr = settings.relaxation * (local - p.r);
+			// measured: the correction the point's law asks for, not the relaxed one applied (ω < 1 would otherwise stop
+			// the iteration when it is ω times closer to its tolerance than it is; ω = 1: the same bits)
+			const Vec3 asked = local - p.r;
+			const Vec3 dr    = settings.relaxation * asked;
 			applyImpulse(bodies, p, dr);
 			p.r += dr;
 			if (settings.measure == Measure::Impulse) {
 				size = p.r.squaredNorm();
-				return dr.squaredNorm();
+				return asked.squaredNorm();
 			}
 			size = 0;
-			return (p.W * dr).squaredNorm();
+			return (p.W * asked).squaredNorm();
 		}
 
 		// The forward order split by domain: points inside domain d (in `order`'s order) form part d, the
@@ -263,6 +266,18 @@ namespace solver {
 				for (size_t k = 0; k < points.size(); ++k) points[k].r = nxt.segment<3>(3 * k);
 				scatterVelocities(nextVelocities, bodies);
 			}
+		}
+		if (settings.relaxation != 1) {
+			// A relaxed iterate is a step short of every point's own solution: its impulse only tends to a binding cap,
+			// and the law reads "at its cap" (opening, slip, failure work) from the impulse itself.  One plain sweep
+			// ends the step on the laws' own solutions.
+			Settings plain   = settings;
+			plain.relaxation = 1;
+			plain.compressionPasses = 0;
+			if (split) domainSweep(bodies, points, parts, plain);
+			else sweepOnce(bodies, points, order, false, plain, held, rep.updates);
+			if (split) rep.updates += long(points.size());
+			++rep.sweeps;
 		}
 		if (settings.andersonDepth > 0) {
 			// the combined velocities carry the round-off of every sweep: V = V_free + M⁻¹ H r exactly again, as the

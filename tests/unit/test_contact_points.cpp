@@ -1,6 +1,7 @@
 #include "geometry/CellPairContact.hpp"
 #include "geometry/ContactPoints.hpp"
 #include "geometry/MassProperties.hpp"
+#include "law/InterfaceLaw.hpp"
 #include "solver/Nlgs.hpp"
 #include <gtest/gtest.h>
 #include <random>
@@ -371,4 +372,38 @@ TEST(Nlgs, TheVelocityFloorScalesTheMeasureAndStopsSooner)
 	for (int k = 0; k < b.sweeps; ++k) EXPECT_NEAR(b.history[size_t(k)], a.history[size_t(k)] / std::sqrt(10.), 1e-12 * a.history[size_t(k)]);
 	EXPECT_GT(a.history[size_t(b.sweeps - 2)], s.tolerance * std::sqrt(10.) * (1 - 1e-12)); // not earlier
 	EXPECT_LE(a.history[size_t(b.sweeps - 1)], s.tolerance * std::sqrt(10.) * (1 + 1e-12));
+}
+
+// With relaxation ω the measure is the correction the laws ask for, not ω times it: a block on a fixed base asks
+// the same first correction whatever ω, and ends at the same impulse.
+TEST(Nlgs, RelaxedSweepsMeasureTheCorrectionTheLawsAskFor)
+{
+	using namespace bcm::solver;
+	Settings s;
+	s.tolerance     = 1e-12;
+	s.maxSweeps     = 2000;
+	s.andersonDepth = 0;
+	s.recordHistory = true;
+	std::vector<BodyDofs> fullBodies, halfBodies;
+	auto                  full = chain(fullBodies, 1), half = chain(halfBodies, 1);
+	const Report          a    = solve(fullBodies, full, s);
+	s.relaxation               = 0.5;
+	const Report b             = solve(halfBodies, half, s);
+	ASSERT_TRUE(a.converged);
+	ASSERT_TRUE(b.converged);
+	EXPECT_EQ(b.history[0], a.history[0]);
+	EXPECT_GT(b.sweeps, a.sweeps); // half steps: geometric convergence, not one sweep
+	EXPECT_NEAR(half[0].r[0], 1, 1e-10);
+	EXPECT_NEAR(full[0].r[0], 1, 1e-12);
+	// A point held at its cap ends exactly there, as the law needs to read its opening: the last sweep is a plain one
+	// (relaxed sweeps alone approach the cap geometrically and stop ~tolerance short of it).  A mass flying up off the
+	// base with 1 unit of momentum, held by a link of tension cap 0.5.
+	std::vector<BodyDofs> cappedBodies;
+	auto                  capped = chain(cappedBodies, 1);
+	capped[0].tensionCap         = 0.5;
+	cappedBodies[1].v            = Vec3(0, 0, 1);
+	s.tolerance                  = 1e-6;
+	ASSERT_TRUE(solve(cappedBodies, capped, s).converged);
+	EXPECT_TRUE(bcm::law::atTensionCap(capped[0].r, 0.5)) << capped[0].r.transpose();
+	EXPECT_NEAR(cappedBodies[1].v.z(), 0.5, 1e-15);
 }
