@@ -40,16 +40,9 @@ namespace {
 
 const MoreauJeanSolver* Ig2_Polyhedra_Polyhedra_CellContactGeom::solverEngine() const
 {
-	const Engine* last = scene->engines.empty() ? nullptr : scene->engines.back().get();
-	if (scene == lookup.scene && long(scene->iter) == lookup.iter && last == lookup.last && scene->engines.size() == lookup.engines)
-		return lookup.solver;
-	lookup = SolverLookup { scene, long(scene->iter), last, scene->engines.size(), nullptr };
 	for (const auto& e : scene->engines)
-		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e.get())) {
-			lookup.solver = solver;
-			break;
-		}
-	return lookup.solver;
+		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e.get())) return solver;
+	return nullptr;
 }
 
 bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const

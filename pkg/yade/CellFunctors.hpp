@@ -44,17 +44,8 @@ public:
 private:
 	// Common-plane contact of two cells into g's generic fields; false if they are farther than the alert distance.
 	bool detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const;
-	// The solver in O.engines (null if there is none): its fragment labels and rigid fragments.  Looked up once per
-	// step and engine list (a dynamic_cast over the engines for every pair was ~2 % of a fragmented impact's time).
+	// The solver in O.engines (null if there is none): its fragment labels and rigid fragments.
 	const MoreauJeanSolver* solverEngine() const;
-	struct SolverLookup {
-		const Scene*            scene   = nullptr;
-		long                    iter    = -1;
-		const Engine*           last    = nullptr; // the engine list's last engine and length: a new list, a new lookup
-		size_t                  engines = 0;
-		const MoreauJeanSolver* solver  = nullptr;
-	};
-	mutable SolverLookup lookup;
 	// Moves an intact interface's material points with the cells (placing them on first use).
 	bool updateInterface(BondedInterfaceGeom& g, const State& st1, const State& st2) const;
 
