@@ -17,15 +17,11 @@ namespace geometry {
 	namespace {
 		using Vec2 = Eigen::Vector2d;
 
-		// Faces of a triangulated convex shape: triangles grouped by (nearly) equal normals, each face's normal
-		// computed from its own vertices (angle-sorted fan from its smallest vertex), and its true edges (the
+		// Faces of a triangulated convex shape (ShapeFaces): triangles grouped by (nearly) equal normals, each face's
+		// normal computed from its own vertices (angle-sorted fan from its smallest vertex), and its true edges (the
 		// triangulation's diagonals, inside a face, are left out).  The result does not depend on how a face
 		// happens to be triangulated (YADE's triangulation is not reproducible run to run).
-		struct Faces {
-			std::vector<Vec3>                normals;
-			std::vector<double>              offsets; // normal·x on the face
-			std::vector<std::pair<int, int>> edges;
-		};
+		using Faces = ShapeFaces;
 
 		Faces facesOf(const ConvexShape& s)
 		{
@@ -242,18 +238,35 @@ namespace geometry {
 		}
 	}
 
+	PreparedShape::PreparedShape(const ConvexShape& s) : shape(canonical(s))
+	{
+		centroid = Vec3::Zero();
+		for (const Vec3& v : shape.vertices) centroid += v;
+		centroid /= double(shape.vertices.size());
+		radius = 0;
+		for (const Vec3& v : shape.vertices) radius = std::max(radius, (v - centroid).norm());
+	}
+
+	const ShapeFaces& PreparedShape::faces() const
+	{
+		if (!facesKnown) {
+			facesCache = facesOf(shape);
+			facesKnown = true;
+		}
+		return facesCache;
+	}
+
 	PairContact cellPairContact(const ConvexShape& shapeA, const ConvexShape& shapeB, double alert, const Vec3* hint, bool pruneEdgePairs)
 	{
-		const ConvexShape A = canonical(shapeA), B = canonical(shapeB);
-		PairContact       out;
-		Vec3        ca = Vec3::Zero(), cb = Vec3::Zero();
-		for (const Vec3& v : A.vertices) ca += v;
-		for (const Vec3& v : B.vertices) cb += v;
-		ca /= double(A.vertices.size());
-		cb /= double(B.vertices.size());
-		double size = 0;
-		for (const Vec3& v : A.vertices) size = std::max(size, (v - ca).norm());
-		for (const Vec3& v : B.vertices) size = std::max(size, (v - cb).norm());
+		return cellPairContact(PreparedShape(shapeA), PreparedShape(shapeB), alert, hint, pruneEdgePairs);
+	}
+
+	PairContact cellPairContact(const PreparedShape& preparedA, const PreparedShape& preparedB, double alert, const Vec3* hint, bool pruneEdgePairs)
+	{
+		const ConvexShape &A = preparedA.shape, &B = preparedB.shape;
+		PairContact        out;
+		const Vec3         ca = preparedA.centroid, cb = preparedB.centroid;
+		const double       size = std::max(preparedA.radius, preparedB.radius);
 
 		Vec3   best    = (cb - ca).normalized();
 		double bestSep = separationAlong(A, B, best);
@@ -273,7 +286,7 @@ namespace geometry {
 				return out;
 			}
 		}
-		const Faces fA = facesOf(A), fB = facesOf(B);
+		const Faces &fA = preparedA.faces(), &fB = preparedB.faces();
 		for (const Faces* f : { &fA, &fB })
 			for (const Vec3& n : f->normals) tryAxis(n);
 		if (bestSep <= alert) {

@@ -4,7 +4,9 @@
 #include "geometry/ContactPoints.hpp"
 #include <core/Scene.hpp>
 #include <limits>
+#include <memory>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace yade {
 
@@ -36,6 +38,28 @@ namespace {
 	// else `steps` steps of the fastest relative motion; never below 1e-8 of the size, so that a resting
 	// face keeps all its vertices despite round-off.
 	Real alertDistanceOf(Real fixed, Real steps, Real dt, Real speed, Real size) { return std::max(fixed > 0 ? fixed : steps * dt * speed, 1e-8 * size); }
+
+	// A cell near several others is searched against each of them in one step: its prepared shape (canonical order,
+	// faces) is made once and reused.  Cached per thread (InteractionLoop calls functors from several threads under
+	// yade -jN), by the cell's shape, and reused only for the very same input — its world vertices equal bit for bit
+	// and as many triangles — so a reused entry gives what a fresh one would.  Emptied when it outgrows the scene.
+	std::shared_ptr<const bcm::geometry::PreparedShape> preparedCell(const Polyhedra* shape, const bcm::geometry::ConvexShape& s, size_t bodies)
+	{
+		struct Entry {
+			std::vector<bcm::geometry::Vec3>                     vertices;
+			size_t                                               triangles = 0;
+			std::shared_ptr<const bcm::geometry::PreparedShape> prepared;
+		};
+		thread_local std::unordered_map<const Polyhedra*, Entry> cache;
+		if (cache.size() > 2 * bodies + 1000) cache.clear();
+		Entry& e = cache[shape];
+		if (!e.prepared || e.triangles != s.triangles.size() || e.vertices != s.vertices) {
+			e.vertices  = s.vertices;
+			e.triangles = s.triangles.size();
+			e.prepared  = std::make_shared<const bcm::geometry::PreparedShape>(s);
+		}
+		return e.prepared; // owned by the caller too: a later call may empty the cache
+	}
 }
 
 const MoreauJeanSolver* Ig2_Polyhedra_Polyhedra_CellContactGeom::solverEngine() const
@@ -78,7 +102,9 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 	}
 	const bool     hasHint = !g.points1.empty();
 	const Vector3r hint    = g.normal;
-	const auto     c       = bcm::geometry::cellPairContact(A, B, alert, hasHint ? &hint : nullptr);
+	const size_t   bodies  = scene->bodies->size();
+	const auto     pa = preparedCell(&a, A, bodies), pb = preparedCell(&b, B, bodies);
+	const auto     c  = bcm::geometry::cellPairContact(*pa, *pb, alert, hasHint ? &hint : nullptr);
 	const std::vector<Vector3r> oldPoints = g.points1;
 	const std::vector<int>      oldKeys   = g.keys;
 	g.points1.clear();
