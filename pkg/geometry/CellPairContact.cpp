@@ -298,7 +298,13 @@ namespace geometry {
 			// Before that, the same bound on the unnormalised axis m, without its square root and division: skipped only
 			// where it clears the best by far more than the rounding of either form (|m|₁/√3 <= |m| <= |m|₁).
 			const std::vector<int> nearA = nearestAlong(A, best, -1), nearB = nearestAlong(B, best, +1);
-			const Vec3             d     = cb - ca;
+			auto                   nearGap = [&](const Vec3& n) { // min over nearB minus max over nearA of n·x
+				double maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
+				for (int k : nearA) maxA = std::max(maxA, n.dot(A.vertices[size_t(k)]));
+				for (int k : nearB) minB = std::min(minB, n.dot(B.vertices[size_t(k)]));
+				return minB - maxA;
+			};
+			const Vec3 d = cb - ca;
 			double                 scale = size;
 			for (const ConvexShape* c : { &A, &B })
 				for (const Vec3& v : c->vertices) scale = std::max(scale, v.cwiseAbs().maxCoeff());
@@ -309,23 +315,15 @@ namespace geometry {
 					if (pruneEdgePairs) {
 						const double l1 = n.cwiseAbs().sum(), towards = n.dot(d);
 						if (std::abs(towards) > slack * l1 && l1 > 2e-12 * size * size) {
-							const double sign = towards < 0 ? -1 : 1;
-							double       maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
-							for (int k : nearA) maxA = std::max(maxA, sign * n.dot(A.vertices[size_t(k)]));
-							for (int k : nearB) minB = std::min(minB, sign * n.dot(B.vertices[size_t(k)]));
-							if (minB - maxA < bestSep * (bestSep >= 0 ? l1 / std::sqrt(3.) : l1) - slack * l1) continue;
+							// towards B: −n·x is −(n·x) exactly, so the flip changes no rounding
+							if (nearGap(towards < 0 ? Vec3(-n) : n) < bestSep * (bestSep >= 0 ? l1 / std::sqrt(3.) : l1) - slack * l1) continue;
 						}
 					}
 					const double len = n.norm();
 					if (!(len > 1e-12 * size * size)) continue;
 					n /= len;
-					if (n.dot(cb - ca) < 0) n = -n;
-					if (pruneEdgePairs) {
-						double maxA = -std::numeric_limits<double>::infinity(), minB = std::numeric_limits<double>::infinity();
-						for (int k : nearA) maxA = std::max(maxA, n.dot(A.vertices[size_t(k)]));
-						for (int k : nearB) minB = std::min(minB, n.dot(B.vertices[size_t(k)]));
-						if (minB - maxA <= bestSep) continue;
-					}
+					if (n.dot(d) < 0) n = -n;
+					if (pruneEdgePairs && nearGap(n) <= bestSep) continue;
 					const double sep = separationAlong(A, B, n);
 					if (sep > bestSep) bestSep = sep, best = n;
 				}

@@ -274,9 +274,10 @@ namespace solver {
 			Settings plain   = settings;
 			plain.relaxation = 1;
 			plain.compressionPasses = 0;
-			if (split) domainSweep(bodies, points, parts, plain);
-			else sweepOnce(bodies, points, order, false, plain, held, rep.updates);
-			if (split) rep.updates += long(points.size());
+			if (split) {
+				domainSweep(bodies, points, parts, plain);
+				rep.updates += long(points.size());
+			} else sweepOnce(bodies, points, order, false, plain, held, rep.updates);
 			++rep.sweeps;
 		}
 		if (settings.andersonDepth > 0) {

@@ -25,7 +25,7 @@ from bcmpost.quantities import (VALIDITY_RATIO, collision_duration, impact_quant
 GRAVITY = 9.81
 #: velocity_floor's default, as a fraction of the impact velocity: the convergence measures' least reference velocity
 #: per point (MoreauJeanSolver.velocityFloor), so that the steps after the fracture, whose free relative velocities are
-#: small, are solved to tol times this instead of tol times their own (docs/benchmarks.md, "The quiet phase")
+#: small, are solved to tol times this instead of tol times their own (docs/benchmarks.md, "A velocity floor in the convergence measures")
 VELOCITY_FLOOR = 0.02
 
 

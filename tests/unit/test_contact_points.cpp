@@ -179,25 +179,38 @@ std::vector<bcm::solver::Point> chain(std::vector<bcm::solver::BodyDofs>& bodies
 	}
 	return pts;
 }
+
+// The chain of n links solved with settings s: the report and the points' impulses after the solve.
+struct ChainSolve {
+	bcm::solver::Report             report;
+	std::vector<bcm::solver::Point> points;
+};
+ChainSolve solveChain(int n, const bcm::solver::Settings& s)
+{
+	std::vector<bcm::solver::BodyDofs> bodies;
+	ChainSolve                         out;
+	out.points = chain(bodies, n);
+	out.report = bcm::solver::solve(bodies, out.points, s);
+	return out;
+}
 }
 
 TEST(Nlgs, AndersonAccelerationReachesTheSameSolutionInFewerSweeps)
 {
 	using namespace bcm::solver;
 	Settings s;
-	s.tolerance = 1e-12;
-	s.maxSweeps = 20000;
-	std::vector<BodyDofs> plainBodies, fastBodies;
-	auto                  plain = chain(plainBodies, 20), fast = chain(fastBodies, 20);
-	s.andersonDepth = 0;
-	const Report a  = solve(plainBodies, plain, s);
-	s.andersonDepth = 6;
-	const Report b  = solve(fastBodies, fast, s);
+	s.tolerance        = 1e-12;
+	s.maxSweeps        = 20000;
+	s.andersonDepth    = 0;
+	const ChainSolve p = solveChain(20, s);
+	s.andersonDepth    = 6;
+	const ChainSolve f = solveChain(20, s);
+	const Report &a = p.report, &b = f.report;
 	ASSERT_TRUE(a.converged);
 	ASSERT_TRUE(b.converged);
 	for (int k = 0; k < 20; ++k) {
-		EXPECT_NEAR(plain[k].r[0], 20 - k, 1e-8);
-		EXPECT_NEAR(fast[k].r[0], 20 - k, 1e-8);
+		EXPECT_NEAR(p.points[k].r[0], 20 - k, 1e-8);
+		EXPECT_NEAR(f.points[k].r[0], 20 - k, 1e-8);
 	}
 	EXPECT_LT(b.sweeps * 5, a.sweeps) << "plain " << a.sweeps << " accelerated " << b.sweeps;
 }
@@ -361,11 +374,9 @@ TEST(Nlgs, TheVelocityFloorScalesTheMeasureAndStopsSooner)
 	s.maxSweeps     = 20000;
 	s.andersonDepth = 0;
 	s.recordHistory = true;
-	std::vector<BodyDofs> plainBodies, flooredBodies;
-	auto                  plain = chain(plainBodies, 20), floored = chain(flooredBodies, 20);
-	const Report          a     = solve(plainBodies, plain, s);
-	s.velocityFloor             = 3;
-	const Report b              = solve(flooredBodies, floored, s);
+	const Report a  = solveChain(20, s).report;
+	s.velocityFloor = 3;
+	const Report b  = solveChain(20, s).report;
 	ASSERT_TRUE(a.converged);
 	ASSERT_TRUE(b.converged);
 	ASSERT_LT(b.sweeps, a.sweeps);
@@ -384,17 +395,16 @@ TEST(Nlgs, RelaxedSweepsMeasureTheCorrectionTheLawsAskFor)
 	s.maxSweeps     = 2000;
 	s.andersonDepth = 0;
 	s.recordHistory = true;
-	std::vector<BodyDofs> fullBodies, halfBodies;
-	auto                  full = chain(fullBodies, 1), half = chain(halfBodies, 1);
-	const Report          a    = solve(fullBodies, full, s);
-	s.relaxation               = 0.5;
-	const Report b             = solve(halfBodies, half, s);
+	const ChainSolve full = solveChain(1, s);
+	s.relaxation          = 0.5;
+	const ChainSolve half = solveChain(1, s);
+	const Report &a = full.report, &b = half.report;
 	ASSERT_TRUE(a.converged);
 	ASSERT_TRUE(b.converged);
 	EXPECT_EQ(b.history[0], a.history[0]);
 	EXPECT_GT(b.sweeps, a.sweeps); // half steps: geometric convergence, not one sweep
-	EXPECT_NEAR(half[0].r[0], 1, 1e-10);
-	EXPECT_NEAR(full[0].r[0], 1, 1e-12);
+	EXPECT_NEAR(half.points[0].r[0], 1, 1e-10);
+	EXPECT_NEAR(full.points[0].r[0], 1, 1e-12);
 	// A point held at its cap ends exactly there, as the law needs to read its opening: the last sweep is a plain one
 	// (relaxed sweeps alone approach the cap geometrically and stop ~tolerance short of it).  A mass flying up off the
 	// base with 1 unit of momentum, held by a link of tension cap 0.5.
