@@ -37,7 +37,7 @@ namespace law {
 		// the root (φ(0) < 0 here).  |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, the start
 		// without a hint.  From a hint above the root the first step lands below it (concavity), clamped to that
 		// bound; the bound costs a square root and a division, so from a hint it is computed only if a step falls below 0.
-		const double inverseRadius = 1 / radius, largest = s.maxCoeff();
+		const double inverseRadius = 1 / radius, largest = s.maxCoeff(), smallest = s.minCoeff();
 		const bool   fromHint      = hint && *hint > 0;
 		double       lower         = fromHint ? -1 : std::max(0., d.norm() * inverseRadius - largest);
 		double       lambda        = fromHint ? *hint : lower;
@@ -51,8 +51,11 @@ namespace law {
 			const double step = N2 * (p0 * p1 - std::sqrt(N2) * inverseRadius) / (e[0] * e[0] * p1 * p1 * p1 + e[1] * e[1] * p0 * p0 * p0);
 			if (lower < 0 && lambda - step < 0) lower = std::max(0., d.norm() * inverseRadius - largest);
 			lambda = std::max(lower, lambda - step);
-			// quadratic convergence: the error after a step of δ is O(δ²), round-off once δ is 1e-9 relative
-			if (std::abs(step) <= 1e-9 * (lambda + largest)) break;
+			// Quadratic convergence: after a step of δ the error is ~δ²/p_min (the curvature of φ is ~1/p_min, p_min =
+			// s_min + λ), so a step below 1e-6 p_min leaves ~1e-12 p_min: stopping there saves the iteration that only
+			// confirmed it (from the last sweep's multiplier that was most calls' second and last).  The direction of x
+			// is then right to ~1e-12, and it is put on the circle exactly below.
+			if (std::abs(step) <= 1e-6 * (lambda + smallest)) break;
 		}
 		if (hint) *hint = lambda;
 		// x(λ) = -Q (e_i/p_i) is parallel to -Q (e₀p₁, e₁p₀): put on the circle exactly
