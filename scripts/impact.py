@@ -77,7 +77,7 @@ add("--compression-passes", type=int, default=D.compression_passes,
     help="NLGS: passes more after each sweep over the points carrying compression (contacts, closed interfaces), 0: plain "
          "sweeps (default %(default)s)")
 add("--velocity-floor", type=float,
-    help="NLGS and Newton: least reference velocity of a point in the convergence measures [m/s], >= 0 (default 0.02 * "
+    help="NLGS and Newton: least reference velocity of a point in the convergence measures [m/s], >= 0 (default 0.1 * "
          "velocity: the steps after the fracture are solved to tol times it, not to tol times their own small velocities)")
 add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
 add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")

@@ -48,7 +48,7 @@ KNOBS = (
        ("convergence", "velocity", ["--convergence", "velocity"]), ("convergence", "residual", ["--convergence", "residual"]),
        ("compression_passes", "1", ["--compression-passes", "1"])]
 )
-VELOCITY_FLOORS = (0.0, 0.01, 0.05)  # × the impact velocity (the default: impact.VELOCITY_FLOOR)
+VELOCITY_FLOORS = (0.0, 0.02, 0.05, 0.2)  # × the impact velocity (the default: impact.VELOCITY_FLOOR)
 WINDOWS = (0.125, 0.25, 0.5, 1.0)   # × D/v, with the quiet end criterion; compared with the longest
 DT_FACTORS = (0.1, 0.3, 3.0, 10.0)  # × the default δt (1 is the "default" run)
 

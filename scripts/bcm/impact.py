@@ -25,8 +25,9 @@ from bcmpost.quantities import (VALIDITY_RATIO, collision_duration, impact_quant
 GRAVITY = 9.81
 #: velocity_floor's default, as a fraction of the impact velocity: the convergence measures' least reference velocity
 #: per point (MoreauJeanSolver.velocityFloor), so that the steps after the fracture, whose free relative velocities are
-#: small, are solved to tol times this instead of tol times their own (docs/benchmarks.md, "A velocity floor in the convergence measures")
-VELOCITY_FLOOR = 0.02
+#: small, are solved to tol times this instead of tol times their own (docs/benchmarks.md, "A velocity floor in the convergence
+#: measures": 0.1 v keeps the outputs of 0.02 v within the impacts' path-to-path spread at 0.7 of the sweeps; 0.2 v does not at 10 m/s)
+VELOCITY_FLOOR = 0.1
 
 
 #: MoreauJeanSolver.convergence's values: NLGS stopped on its sweep's corrections, its impulses' change, the laws'
