@@ -35,6 +35,7 @@ CONFIGS = {
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
     "velocity": ({"convergence": "velocity"}, "NLGS stopped by its sweep's corrections only, not also by the laws' residual (the default until 2026-12-18)"),
     "compression": ({"compression_passes": 1}, "NLGS with one more pass over the points carrying compression after each sweep"),
+    "restart1": ({"anderson_restart": 1.0}, "Anderson's memory restarted at every rise of the measure (the rule before 2026-12-18)"),
     "nofloor": ({"velocity_floor": 0.0}, "no velocity floor in the convergence measures: every step solved to tol times its own "
                 "free relative velocities (the default until 2026-12-18)"),
 }

@@ -44,7 +44,8 @@ KNOBS = (
     + [("warm_start", "off", ["--no-warm-start"]),
        ("sweep_order", "alternating", ["--sweep-order", "alternating"]), ("sweep_order", "random", ["--sweep-order", "random"]),
        ("relaxation", "0.8", ["--relaxation", "0.8"]), ("relaxation", "1.2", ["--relaxation", "1.2"]),
-       ("anderson", "0", ["--anderson", "0"]), ("points_per_interface", "6", ["--points-per-interface", "6"]),
+       ("anderson", "0", ["--anderson", "0"]), ("anderson_restart", "1", ["--anderson-restart", "1"]),
+       ("anderson_restart", "1.1", ["--anderson-restart", "1.1"]), ("points_per_interface", "6", ["--points-per-interface", "6"]),
        ("convergence", "velocity", ["--convergence", "velocity"]), ("convergence", "residual", ["--convergence", "residual"]),
        ("compression_passes", "1", ["--compression-passes", "1"])]
 )

@@ -55,6 +55,7 @@ namespace solver {
 		int    factorizations = 0; // Newton: sparse Cholesky factorizations
 		long   linearIterations = 0; // Newton: preconditioned CG iterations
 		int    joiningPoints = 0; // NLGS in domains: points joining two domains
+		int    andersonRestarts = 0; // NLGS: times Anderson's memory was dropped (Settings::andersonRestart)
 		std::vector<double> history; // NLGS with Settings::recordHistory: the measure after each sweep
 		std::vector<double> lawHistory; // ... and the laws' residual where it was tested (VelocityOrResidual; -1 elsewhere)
 	};

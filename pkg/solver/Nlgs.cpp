@@ -257,8 +257,11 @@ namespace solver {
 				}
 			}
 			if (settings.andersonDepth > 0 && sweep + 1 < settings.maxSweeps) { // the last iterate stays a sweep's (feasible)
-				// an increasing residual means the combination misleads: start the memory afresh
-				if (rep.residual > lastResidual) anderson.restart();
+				// a clearly increasing residual means the combination misleads: start the memory afresh
+				if (rep.residual > settings.andersonRestart * lastResidual) {
+					anderson.restart();
+					++rep.andersonRestarts;
+				}
 				lastResidual              = rep.residual;
 				gather(points, g);
 				gatherVelocities(bodies, velocities);

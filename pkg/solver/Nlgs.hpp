@@ -35,6 +35,10 @@ namespace solver {
 		unsigned   seed       = 0;    // for SweepOrder::Random
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
+		// Anderson's memory is dropped when a sweep's measure exceeds the last sweep's by more than this factor (>= 1).
+		// Combined iterates are not monotone: with 1 every rise of a fraction of a percent restarted it, and a step could
+		// spend thousands of sweeps restarting on every other one (docs/benchmarks.md, "Anderson's restart").
+		double     andersonRestart = 1.02;
 		int        checkEvery    = 1;   // the convergence test after every checkEvery-th sweep only (LMGC90: 50)
 		bool       recordHistory = false; // Report::history, Report::lawHistory
 		// > 0: after each sequential sweep, this many passes more over the points the sweep left carrying compression

@@ -40,7 +40,7 @@ namespace solver {
 		const Settings& s = problem.settings;
 		out << magic << ' ' << version << " step " << problem.step << '\n';
 		out << "settings " << s.tolerance << ' ' << int(s.measure) << ' ' << s.velocityFloor << ' ' << s.maxSweeps << ' ' << int(s.order) << ' '
-		    << s.relaxation << ' ' << s.seed << ' ' << s.andersonDepth << ' ' << s.checkEvery << ' ' << s.residualEvery << '\n';
+		    << s.relaxation << ' ' << s.seed << ' ' << s.andersonDepth << ' ' << s.checkEvery << ' ' << s.residualEvery << ' ' << s.andersonRestart << '\n';
 		out << "bodies " << problem.bodies.size() << '\n';
 		for (const BodyDofs& b : problem.bodies) {
 			put(out, b.v);
@@ -85,6 +85,11 @@ namespace solver {
 		in >> s.maxSweeps >> order;
 		readDouble(in, s.relaxation);
 		in >> s.seed >> s.andersonDepth >> s.checkEvery >> s.residualEvery;
+		std::string rest; // files written before andersonRestart end the line here: they keep its default
+		std::getline(in, rest);
+		std::istringstream optional(rest);
+		if ((optional >> std::ws, !optional.eof()) && (!readDouble(optional, s.andersonRestart) || !(s.andersonRestart >= 1)))
+			throw fail("bad andersonRestart on the settings line");
 		if (!in || word != "settings" || measure < 0 || measure > int(Measure::VelocityOrResidual) || order < 0 || order > int(SweepOrder::Random))
 			throw fail("bad settings line");
 		s.measure = Measure(measure);

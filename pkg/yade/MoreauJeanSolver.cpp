@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -62,9 +63,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		rigidWakeSpeed = lastValid.rigidWakeSpeed;
 		compressionPasses = lastValid.compressionPasses;
 		velocityFloor     = lastValid.velocityFloor;
+		andersonRestart   = lastValid.andersonRestart;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart };
 }
 
 void MoreauJeanSolver::validate() const
@@ -80,6 +82,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
 	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
+	bcm::requireInRange("MoreauJeanSolver.andersonRestart", andersonRestart, Range { 1, std::numeric_limits<double>::infinity(), false, true }, "growth of the measure that restarts Anderson's memory");
 	if (solver != "newton" && solver != "nlgs")
 		throw std::invalid_argument("MoreauJeanSolver.solver = '" + solver + "' is invalid: must be 'newton' or 'nlgs'");
 	if (sweepOrder != "forward" && sweepOrder != "alternating" && sweepOrder != "random")
@@ -597,6 +600,7 @@ void MoreauJeanSolver::action()
 		set.maxSweeps  = maxSweeps;
 		set.relaxation = relaxation;
 		set.andersonDepth = andersonDepth;
+		set.andersonRestart = andersonRestart;
 		set.checkEvery    = checkEvery;
 		set.recordHistory = recordHistory;
 		set.compressionPasses = compressionPasses;

@@ -54,9 +54,9 @@ private:
 		int         maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter;
 		Real        rigidWakeSpeed;
 		int         compressionPasses;
-		Real        velocityFloor;
+		Real        velocityFloor, andersonRestart;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
@@ -124,7 +124,8 @@ public:
 		((int, joiningPoints, 0, Attr::readonly, "Points joining two domains in the last step (solved after the domains, on one thread)."))
 		((std::string, sweepFrom, "gravity", Attr::triggerPostLoad, "Base order of the points in a forward sweep: 'gravity' (from the lowest point up, along -gravity; +z without gravity) or 'stored' (interaction order)."))
 		((int, compressionPasses, 0, Attr::triggerPostLoad, "NLGS (sequential sweeps): after each sweep, this many passes more over the points it left carrying compression — cohesionless contacts (the plane's, failed interfaces') and intact points whose normal is not at its tension cap — in the sweep's order. An impact's load path runs through them, while most of a fragmenting particle's intact points sit at their tension cap. 1: 0.73–0.89 of the solve time on the hard steps of six impacts, replayed (build/bcm_solve_problem), but each sweep costs up to 1.5× where nearly every point carries compression (fragments resting on the plane), and over whole impacts its gain was lost in their chaotic paths (docs/benchmarks.md); 0 (default): plain sweeps. In [0, 100]; not applied with :yref:`domains<MoreauJeanSolver.domains>` > 1."))
-		((int, andersonDepth, 6, , "> 0: Anderson acceleration of the NLGS sweep map, combining the last andersonDepth sweeps so as to minimise the combined change (restarted whenever the residual grows; the last iterate is always a plain sweep's, so impulses stay admissible); 0: plain NLGS. Measured on a 100-cell particle: resting 282 -> 5 sweeps per step, 6 m/s impact 595 -> 326."))
+		((int, andersonDepth, 6, , "> 0: Anderson acceleration of the NLGS sweep map, combining the last andersonDepth sweeps so as to minimise the combined change (restarted when the residual grows by more than andersonRestart; the last iterate is always a plain sweep's, so impulses stay admissible); 0: plain NLGS. Measured on a 100-cell particle: resting 282 -> 5 sweeps per step, 6 m/s impact 595 -> 326."))
+		((Real, andersonRestart, 1.02, Attr::triggerPostLoad, ">= 1: Anderson's memory is dropped when a sweep's measure exceeds the last sweep's by more than this factor. Combined iterates are not monotone: with 1 (every rise restarts it, the rule before 2026-12-18) a stalled step could restart on every other sweep for thousands of sweeps. 1.02 on 241 hard steps of seven impacts, replayed: 0.92 of the sweeps, 4 steps at the sweep cap instead of 9; the default impact's step 12 converges in 0.7 thousand sweeps instead of 7.8 (docs/benchmarks.md)."))
 		((Real, relaxation, 1, Attr::triggerPostLoad, "Relaxation ω of the impulse update r ← r + ω(r_local - r), in (0, 2)."))
 		((int, sweeps, 0, Attr::readonly, "NLGS sweeps of the last step."))
 		((bool, recordHistory, false, , "Keep the NLGS convergence history of each step in :yref:`history<MoreauJeanSolver.history>` and :yref:`lawHistory<MoreauJeanSolver.lawHistory>` (a diagnostic: why a step needs many sweeps)."))

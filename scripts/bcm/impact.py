@@ -49,7 +49,8 @@ class ImpactSettings:
     laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
-    NLGS), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
+    NLGS), anderson_restart (>= 1: the growth of a sweep's measure over the last one that drops Anderson's memory,
+    MoreauJeanSolver.andersonRestart), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
     carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), velocity_floor [m/s] (None:
     VELOCITY_FLOOR × velocity; the least reference velocity of a point in the convergence measures,
     MoreauJeanSolver.velocityFloor: the steps after the fracture are then solved to tol times it; both solvers), rigid_after [s] (None or 0: never; else a fragment
@@ -96,6 +97,7 @@ class ImpactSettings:
     threads: int = 0
     relaxation: float = 1.0
     anderson: int = 6
+    anderson_restart: float = 1.02
     check_every: int = 1
     compression_passes: int = 0
     velocity_floor: float = None
@@ -153,6 +155,7 @@ class ImpactSettings:
         c.threads = checks.integer("threads", c.threads, 0, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
+        c.anderson_restart = checks.real("anderson_restart", c.anderson_restart, 1)
         c.check_every = checks.integer("check_every", c.check_every, 1)
         c.compression_passes = checks.integer("compression_passes", c.compression_passes, 0, 100)
         c.velocity_floor = (VELOCITY_FLOOR * c.velocity if c.velocity_floor is None
@@ -228,7 +231,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, theta=s.theta,
+                              andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                               rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact)
     O.dt = s.dt

@@ -4,6 +4,7 @@
 #include "law/InterfaceLaw.hpp"
 #include "solver/Nlgs.hpp"
 #include <gtest/gtest.h>
+#include <limits>
 #include <random>
 
 using namespace bcm::geometry;
@@ -416,4 +417,81 @@ TEST(Nlgs, RelaxedSweepsMeasureTheCorrectionTheLawsAskFor)
 	ASSERT_TRUE(solve(cappedBodies, capped, s).converged);
 	EXPECT_TRUE(bcm::law::atTensionCap(capped[0].r, 0.5)) << capped[0].r.transpose();
 	EXPECT_NEAR(cappedBodies[1].v.z(), 0.5, 1e-15);
+}
+
+// A random cluster: bodies 1..n (body 0 fixed), each joined to a few others and to the base by cohesive points with
+// lever arms and tilted frames, caps low enough that many bind, random free velocities: nonsmooth and coupled.
+std::vector<bcm::solver::Point> randomCluster(std::vector<bcm::solver::BodyDofs>& bodies, int n, unsigned seed)
+{
+	using namespace bcm::solver;
+	std::mt19937                           rng(seed);
+	std::uniform_real_distribution<double> u(-1, 1);
+	bodies.assign(size_t(n) + 1, BodyDofs());
+	for (int i = 0; i <= n; ++i) {
+		BodyDofs& b  = bodies[size_t(i)];
+		b.fixed      = i == 0;
+		b.invMass    = b.fixed ? Vec3::Zero() : Vec3::Constant(1 + 0.5 * u(rng));
+		b.invInertia = b.fixed ? Mat3::Zero() : Mat3(Vec3::Constant(6 + 2 * u(rng)).asDiagonal());
+		b.v          = b.fixed ? Vec3::Zero() : Vec3(u(rng), u(rng), u(rng) - 1);
+		b.w          = b.fixed ? Vec3::Zero() : Vec3(u(rng), u(rng), u(rng));
+	}
+	std::vector<Point> pts;
+	for (int i = 1; i <= n; ++i)
+		for (int other : { i - 1, (i + 3) % (n + 1) })
+			for (int k = 0; k < 3; ++k) {
+				Point p;
+				p.a  = other;
+				p.b  = i;
+				p.ra = 0.5 * Vec3(u(rng), u(rng), u(rng));
+				p.rb = 0.5 * Vec3(u(rng), u(rng), u(rng));
+				const Vec3 normal = Vec3(0.3 * u(rng), 0.3 * u(rng), 1).normalized();
+				const Vec3 t1     = normal.unitOrthogonal();
+				p.frame.col(0) = normal;
+				p.frame.col(1) = t1;
+				p.frame.col(2) = normal.cross(t1);
+				p.shift.setZero();
+				p.r.setZero();
+				p.law        = Law::Cohesive;
+				p.tensionCap = 0.05 + 0.1 * std::abs(u(rng));
+				p.shearCap   = 0.05 + 0.1 * std::abs(u(rng));
+				p.mu         = 0;
+				p.uRef       = Vec3(1, 0, 0);
+				computeDelassus(bodies, p);
+				pts.push_back(p);
+			}
+	return pts;
+}
+
+// Anderson's restart rule: its memory is dropped only when the measure grows by more than Settings::andersonRestart.
+// On a random cluster held at many of its caps (a nonsmooth problem: the combined iterates' measure rises now and then),
+// every rise restarts it with 1, none does with an infinite factor, and the solution is the same.
+TEST(Nlgs, AndersonRestartsOnlyOnRisesAboveItsFactor)
+{
+	using namespace bcm::solver;
+	Settings s;
+	s.tolerance     = 1e-12;
+	s.maxSweeps     = 20000;
+	s.andersonDepth = 6;
+	s.recordHistory = true;
+	auto capped     = [&](double restart) {
+		s.andersonRestart = restart;
+		std::vector<BodyDofs> bodies;
+		ChainSolve            out;
+		out.points = randomCluster(bodies, 12, 2);
+		out.report = solve(bodies, out.points, s);
+		return out;
+	};
+	const ChainSolve every = capped(1), tolerant = capped(1.02), never = capped(std::numeric_limits<double>::infinity());
+	for (const ChainSolve* c : { &every, &tolerant, &never }) ASSERT_TRUE(c->report.converged);
+	int rises = 0, large = 0;
+	for (size_t k = 1; k < every.report.history.size(); ++k) rises += every.report.history[k] > every.report.history[k - 1];
+	for (size_t k = 1; k < tolerant.report.history.size(); ++k) large += tolerant.report.history[k] > 1.02 * tolerant.report.history[k - 1];
+	ASSERT_GT(rises, 0);
+	EXPECT_EQ(every.report.andersonRestarts, rises);
+	EXPECT_EQ(tolerant.report.andersonRestarts, large);
+	EXPECT_EQ(never.report.andersonRestarts, 0);
+	for (size_t k = 0; k < every.points.size(); ++k) {
+		EXPECT_LT((tolerant.points[k].r - every.points[k].r).norm(), 1e-8);
+		EXPECT_LT((never.points[k].r - every.points[k].r).norm(), 1e-8);
+	}
 }

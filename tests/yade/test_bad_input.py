@@ -29,7 +29,8 @@ class ImpactOptions(unittest.TestCase):
                                   (["--velocity", "0.1"], "sqrt(4 g R)"),
                                   (["--relaxation", "2"], "--relaxation: relaxation = 2.0 is invalid: must be a finite number in (0, 2)"),
                                   (["--rigid-after=-1e-5"], "--rigid-after: rigid_after = -1e-05 is invalid: must be a finite number in [0, inf)"),
-                                  (["--rigid-wake-speed", "-1"], "--rigid-wake-speed: rigid_wake_speed = -1.0 is invalid")):
+                                  (["--rigid-wake-speed", "-1"], "--rigid-wake-speed: rigid_wake_speed = -1.0 is invalid"),
+                                  (["--anderson-restart", "0.9"], "--anderson-restart: anderson_restart = 0.9 is invalid: must be a finite number in [1, inf)")):
             p = impact(*options)
             self.assertEqual(p.returncode, 2, options)
             self.assertIn(expected.lower(), p.stderr.lower(), options)

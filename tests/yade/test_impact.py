@@ -77,6 +77,16 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["end_criterion"], "quiet")
         self.assertNotEqual(r["sweeps_total"], small_impact(6.0)["sweeps_total"])  # another iteration than the default's
 
+    def test_the_anderson_restart_factor_reaches_the_engine(self):
+        r = run(ImpactSettings(velocity=6.0, anderson_restart=1.0, **SMALL), progress=None)
+        self.assertEqual(O.engines[-1].andersonRestart, 1.0)
+        self.assertEqual(r["anderson_restart"], 1.0)
+        self.assertLess(r["energy_closure_error"], 1e-9)
+        self.assertEqual(small_impact(6.0)["anderson_restart"], 1.02)
+        with self.assertRaises(ValueError) as ctx:
+            ImpactSettings(anderson_restart=0.5).checked()
+        self.assertIn("anderson_restart", str(ctx.exception))
+
     def test_the_velocity_floor_follows_the_impact_velocity_and_can_be_set(self):
         r = small_impact(6.0)
         self.assertEqual(r["velocity_floor"], 0.1 * 6.0)

@@ -768,7 +768,8 @@ class SolverSettings(unittest.TestCase):
                                   ("maxSweeps", 0, "[1,"), ("relaxation", 2.0, "(0, 2)"), ("warmStartOrder", 3, "[1, 2]"),
                                   ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,"),
                                   ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)"), ("compressionPasses", -1, "[0, 100]"),
-                                  ("compressionPasses", 101, "[0, 100]"), ("velocityFloor", -0.1, "[0, inf)")):
+                                  ("compressionPasses", 101, "[0, 100]"), ("velocityFloor", -0.1, "[0, inf)"),
+                                  ("andersonRestart", 0.99, "[1, inf)")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
