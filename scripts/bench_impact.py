@@ -36,6 +36,8 @@ CONFIGS = {
     "velocity": ({"convergence": "velocity"}, "NLGS stopped by its sweep's corrections only, not also by the laws' residual (the default until 2026-12-18)"),
     "compression": ({"compression_passes": 1}, "NLGS with one more pass over the points carrying compression after each sweep"),
     "restart1": ({"anderson_restart": 1.0}, "Anderson's memory restarted at every rise of the measure (the rule before 2026-12-18)"),
+    "morning": ({"velocity_floor": lambda v: 0.02 * v, "anderson_restart": 1.0},
+                "the defaults of the morning of 2026-12-18: velocity floor 0.02 v, Anderson restarted at every rise"),
     "nofloor": ({"velocity_floor": 0.0}, "no velocity floor in the convergence measures: every step solved to tol times its own "
                 "free relative velocities (the default until 2026-12-18)"),
 }
@@ -62,8 +64,11 @@ for item in args.settings:
 
 
 def settings_for(config, **extra):
-    """The impact of a configuration: its overrides, then the command line's, then `extra`."""
-    return ImpactSettings(**dict(CONFIGS[config][0], **dict(overrides, **extra)))
+    """The impact of a configuration: its overrides, then the command line's, then `extra`; a configuration's value
+    may be a function of the impact velocity (a floor in units of it)."""
+    fields = dict(CONFIGS[config][0], **dict(overrides, **extra))
+    velocity = fields.get("velocity", ImpactSettings().velocity)
+    return ImpactSettings(**{k: v(velocity) if callable(v) else v for k, v in fields.items()})
 
 
 def median_run(config, repeats, **extra):
