@@ -199,10 +199,49 @@ namespace solver {
 				}
 		}
 
-		void gather(const std::vector<Point>& points, Eigen::VectorXd& x)
+		// The points as the sweeps read them: the caller's array, or (SweepLayout::into) a copy in the forward sweep's
+		// order, so that a sweep streams through memory instead of jumping (0.81 of the time per update at 1,000 cells,
+		// 0.94 at 100, replayed).  Whatever is summed over all points (Anderson's vectors, the laws' residual) is taken
+		// in the caller's order through `slot`, so the iteration is the same to the last bit in either layout.
+		struct SweepLayout {
+			std::vector<Point>* active;
+			std::vector<Point>  sorted;
+			std::vector<size_t> slot; // slot[i]: where the caller's point i is in *active (empty: the caller's array)
+			explicit SweepLayout(std::vector<Point>& points) : active(&points) {}
+			Point&       operator[](size_t i) { return (*active)[slot.empty() ? i : slot[i]]; }
+			void         into(std::vector<Point>& points, std::vector<size_t>& order)
+			{
+				sorted.resize(points.size());
+				slot.resize(points.size());
+				for (size_t k = 0; k < order.size(); ++k) {
+					sorted[k]      = points[order[k]];
+					slot[order[k]] = k;
+				}
+				std::iota(order.begin(), order.end(), 0);
+				active = &sorted;
+			}
+			void back(std::vector<Point>& points)
+			{
+				if (!slot.empty())
+					for (size_t i = 0; i < points.size(); ++i) points[i] = sorted[slot[i]];
+			}
+		};
+
+		void gather(SweepLayout& points, size_t n, Eigen::VectorXd& x)
 		{
-			x.resize(3 * points.size());
-			for (size_t k = 0; k < points.size(); ++k) x.segment<3>(3 * k) = points[k].r;
+			x.resize(Eigen::Index(3 * n));
+			for (size_t k = 0; k < n; ++k) x.segment<3>(Eigen::Index(3 * k)) = points[k].r;
+		}
+
+		// squaredLawResidual(bodies, points, 1), its terms added in the caller's order
+		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n)
+		{
+			double sum = 0;
+			for (size_t k = 0; k < n; ++k) {
+				const Point& p = points[k];
+				sum += naturalResidual(p, localVelocity(bodies, p) + p.shift, 1 / p.W(0, 0)).squaredNorm();
+			}
+			return sum;
 		}
 	}
 
@@ -227,14 +266,18 @@ namespace solver {
 		rep.joiningPoints            = split ? int(parts.back().size()) : 0;
 		std::vector<size_t> held;
 		held.reserve(points.size());
+		SweepLayout layout(points);
+		const size_t n = points.size();
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
+			// a step that is still unsolved after a few sweeps (most quiet steps take fewer) pays the copy once
+			if (sweep == settings.sweepLayoutAfter && settings.order == SweepOrder::Forward && !split) layout.into(points, order);
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
-			if (settings.andersonDepth > 0) gather(points, x);
+			if (settings.andersonDepth > 0) gather(layout, n, x);
 			if (split) rep.updates += long(points.size());
-			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, points, order, backward, settings, held, rep.updates);
+			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, *layout.active, order, backward, settings, held, rep.updates);
 			if (settings.measure != Measure::Impulse) size = velocity;
-			if (settings.measure == Measure::Residual) change = squaredLawResidual(bodies, points, 1);
+			if (settings.measure == Measure::Residual) change = lawResidual(bodies, layout, n);
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
 			if (settings.recordHistory) {
@@ -247,7 +290,7 @@ namespace solver {
 				break;
 			}
 			if (settings.measure == Measure::VelocityOrResidual && sweep % std::max(1, settings.residualEvery) == 0) {
-				const double sum  = squaredLawResidual(bodies, points, 1);
+				const double sum  = lawResidual(bodies, layout, n);
 				const double laws = velocity > 0 ? std::sqrt(sum / velocity) : std::sqrt(sum);
 				if (settings.recordHistory) rep.lawHistory.back() = laws;
 				if (laws <= settings.tolerance) {
@@ -263,10 +306,10 @@ namespace solver {
 					++rep.andersonRestarts;
 				}
 				lastResidual              = rep.residual;
-				gather(points, g);
+				gather(layout, n, g);
 				gatherVelocities(bodies, velocities);
 				anderson.next(x, g, nxt, velocities, nextVelocities);
-				for (size_t k = 0; k < points.size(); ++k) points[k].r = nxt.segment<3>(3 * k);
+				for (size_t k = 0; k < n; ++k) layout[k].r = nxt.segment<3>(Eigen::Index(3 * k));
 				scatterVelocities(nextVelocities, bodies);
 			}
 		}
@@ -280,9 +323,10 @@ namespace solver {
 			if (split) {
 				domainSweep(bodies, points, parts, plain);
 				rep.updates += long(points.size());
-			} else sweepOnce(bodies, points, order, false, plain, held, rep.updates);
+			} else sweepOnce(bodies, *layout.active, order, false, plain, held, rep.updates);
 			++rep.sweeps;
 		}
+		layout.back(points);
 		if (settings.andersonDepth > 0) {
 			// the combined velocities carry the round-off of every sweep: V = V_free + M⁻¹ H r exactly again, as the
 			// energy identity needs (by parts in domains: each body adds its impulses in a thread-independent order)

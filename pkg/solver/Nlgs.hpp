@@ -34,6 +34,10 @@ namespace solver {
 		double     relaxation = 1;    // r ← r + ω (r_local − r)
 		unsigned   seed       = 0;    // for SweepOrder::Random
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
+		// Forward sweeps without domains: before this sweep (counted from 0; < 0: never) the points are copied into the
+		// sweep's order for the rest of the solve, so that a sweep reads memory in sequence.  The same iteration to the
+		// last bit; it pays on steps that take many sweeps and on large scenes.
+		int        sweepLayoutAfter = 30;
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		// Anderson's memory is dropped when a sweep's measure exceeds the last sweep's by more than this factor (>= 1).
 		// Combined iterates are not monotone: with 1 every rise of a fraction of a percent restarted it, and a step could

@@ -9,7 +9,7 @@ namespace solver {
 
 	namespace {
 		constexpr const char* magic   = "bcm-problem";
-		constexpr int         version = 1;
+		constexpr int         version = 2; // 2: the settings line ends with andersonRestart (version 1 files are read with its default)
 
 		template <class M> void put(std::ostream& out, const M& m)
 		{
@@ -75,7 +75,8 @@ namespace solver {
 		int         fileVersion = 0;
 		Problem     problem;
 		if (!(in >> word >> fileVersion >> label >> problem.step) || word != magic) throw fail("not a bcm-problem file");
-		if (fileVersion != version) throw fail("version " + std::to_string(fileVersion) + ", this build reads " + std::to_string(version));
+		if (fileVersion < 1 || fileVersion > version)
+			throw fail("version " + std::to_string(fileVersion) + ", this build reads 1 to " + std::to_string(version));
 		Settings& s = problem.settings;
 		int       measure = 0, order = 0;
 		in >> word;
@@ -85,11 +86,7 @@ namespace solver {
 		in >> s.maxSweeps >> order;
 		readDouble(in, s.relaxation);
 		in >> s.seed >> s.andersonDepth >> s.checkEvery >> s.residualEvery;
-		std::string rest; // files written before andersonRestart end the line here: they keep its default
-		std::getline(in, rest);
-		std::istringstream optional(rest);
-		if ((optional >> std::ws, !optional.eof()) && (!readDouble(optional, s.andersonRestart) || !(s.andersonRestart >= 1)))
-			throw fail("bad andersonRestart on the settings line");
+		if (fileVersion >= 2 && (!readDouble(in, s.andersonRestart) || !(s.andersonRestart >= 1))) throw fail("bad andersonRestart on the settings line");
 		if (!in || word != "settings" || measure < 0 || measure > int(Measure::VelocityOrResidual) || order < 0 || order > int(SweepOrder::Random))
 			throw fail("bad settings line");
 		s.measure = Measure(measure);

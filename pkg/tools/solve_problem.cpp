@@ -1,7 +1,7 @@
 // Solves a contact problem written by MoreauJeanSolver.dumpFile with NLGS, and prints one JSON line: sweeps,
 // convergence, time, ns per point update.  For developing and timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
-//                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [repeat=N]
+//                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [repeat=N]
 // Settings not given are the step's own.
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
@@ -18,7 +18,7 @@ using namespace bcm::solver;
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -36,13 +36,14 @@ int main(int argc, char** argv)
 			else if (key == "maxSweeps") settings.maxSweeps = std::stoi(value);
 			else if (key == "anderson") settings.andersonDepth = std::stoi(value);
 			else if (key == "andersonRestart") settings.andersonRestart = std::stod(value);
+			else if (key == "sweepLayoutAfter") settings.sweepLayoutAfter = std::stoi(value);
 			else if (key == "residualEvery") settings.residualEvery = std::stoi(value);
 			else if (key == "compressionPasses") settings.compressionPasses = std::stoi(value);
 			else if (key == "velocityFloor") settings.velocityFloor = std::stod(value);
 			else if (key == "order" && orders.count(value)) settings.order = orders.at(value);
 			else if (key == "relaxation") settings.relaxation = std::stod(value);
 			else if (key == "repeat") repeat = std::max(1, std::stoi(value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, residualEvery, compressionPasses, velocityFloor, order, relaxation, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, repeat)");
 		}
 		Report rep;
 		double seconds = 0;

@@ -3,7 +3,10 @@
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
 #include "solver/ProximalNewton.hpp"
+#include <fstream>
 #include <gtest/gtest.h>
+#include <set>
+#include <sstream>
 
 using namespace bcm::solver;
 
@@ -386,6 +389,7 @@ TEST(Solvers, AProblemWrittenAndReadBackSolvesBitForBitAsTheOriginal)
 	set.measure   = Measure::VelocityOrResidual;
 	set.baseOrder.resize(s.points.size());
 	for (size_t k = 0; k < s.points.size(); ++k) set.baseOrder[k] = s.points.size() - 1 - k;
+	set.andersonRestart = 1.3;
 	s.points[0].r = Vec3(0.1, -0.2, 0.3); // a warm start
 	const std::string path = ::testing::TempDir() + "bcm_problem_test.txt";
 	writeProblem(path, Problem { s.bodies, s.points, set, 42 });
@@ -393,10 +397,26 @@ TEST(Solvers, AProblemWrittenAndReadBackSolvesBitForBitAsTheOriginal)
 	const Report a    = solve(s.bodies, s.points, set);
 	const Report b    = solve(read.bodies, read.points, read.settings);
 	EXPECT_EQ(read.step, 42);
+	EXPECT_EQ(read.settings.andersonRestart, 1.3);
 	EXPECT_EQ(a.sweeps, b.sweeps);
 	ASSERT_EQ(s.points.size(), read.points.size());
 	for (size_t k = 0; k < s.points.size(); ++k) EXPECT_EQ(s.points[k].r, read.points[k].r) << "point " << k;
 	for (size_t k = 0; k < s.bodies.size(); ++k) EXPECT_EQ(s.bodies[k].v, read.bodies[k].v) << "body " << k;
+	// a version-1 file (written before andersonRestart, which ended its settings line) is read with that setting's default
+	{
+		std::ifstream     in(path);
+		std::stringstream text;
+		text << in.rdbuf();
+		std::string       all = text.str();
+		const size_t      v   = all.find(' '), settingsEnd = all.find('\n', all.find("settings"));
+		all.replace(v + 1, 1, "1");
+		all.erase(all.rfind(' ', settingsEnd), settingsEnd - all.rfind(' ', settingsEnd));
+		std::ofstream(path) << all;
+	}
+	const Problem old = readProblem(path);
+	EXPECT_EQ(old.settings.andersonRestart, Settings().andersonRestart);
+	EXPECT_EQ(old.settings.residualEvery, set.residualEvery);
+	EXPECT_EQ(old.points.size(), s.points.size());
 	std::remove(path.c_str());
 	EXPECT_THROW(readProblem(path), std::runtime_error); // gone: the error names the file
 }
@@ -443,4 +463,34 @@ TEST(Solvers, DomainsGiveBitIdenticalResultsOnOneAndTwoThreads)
 		EXPECT_LT((one.bodies[k].v - plain.bodies[k].v).norm(), 1e-7) << "body " << k; // the same solution as one sweep
 	}
 	for (size_t k = 0; k < plain.points.size(); ++k) EXPECT_EQ(one.points[k].r, two.points[k].r) << "point " << k;
+}
+
+// Points copied into the sweep's order partway through a solve (or at once, or never) give the same iteration to the
+// last bit: the sums over all points (Anderson's vectors, the laws' residual, the final V = V_free + M⁻¹Hr) keep the
+// caller's order.
+TEST(Solvers, ThePointsCopiedIntoSweepOrderGiveTheSameBits)
+{
+	Settings set;
+	set.tolerance     = 1e-10;
+	set.maxSweeps     = 100000;
+	set.measure       = Measure::VelocityOrResidual;
+	set.andersonDepth = 6;
+	const Scene base  = clusterOnGround(1.0, 0.05, true);
+	set.baseOrder.resize(base.points.size());
+	for (size_t k = 0; k < base.points.size(); ++k) set.baseOrder[k] = (7 * k + 3) % base.points.size(); // a jumbled order
+	ASSERT_EQ(std::set<size_t>(set.baseOrder.begin(), set.baseOrder.end()).size(), base.points.size());
+	set.sweepLayoutAfter = -1;
+	Scene        never   = base;
+	const Report r0      = solve(never.bodies, never.points, set);
+	ASSERT_TRUE(r0.converged);
+	ASSERT_GT(r0.sweeps, 12);
+	for (int after : { 0, 1, 12 }) {
+		set.sweepLayoutAfter = after;
+		Scene        s       = base;
+		const Report r       = solve(s.bodies, s.points, set);
+		EXPECT_EQ(r.sweeps, r0.sweeps) << after;
+		EXPECT_EQ(r.residual, r0.residual) << after;
+		for (size_t k = 0; k < s.points.size(); ++k) EXPECT_EQ(s.points[k].r, never.points[k].r) << "point " << k << " after " << after;
+		for (size_t k = 0; k < s.bodies.size(); ++k) EXPECT_EQ(s.bodies[k].v, never.bodies[k].v) << "body " << k << " after " << after;
+	}
 }
