@@ -64,8 +64,10 @@ namespace {
 
 const MoreauJeanSolver* Ig2_Polyhedra_Polyhedra_CellContactGeom::solverEngine() const
 {
-	for (const auto& e : scene->engines)
-		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e.get())) return solver;
+	// from the back: the solver ends a step's engines, and a failed dynamic_cast from another engine's type walks that
+	// type's bases comparing names (strcmp), once per engine and pair search: ~5 % of a quiet step's time
+	for (auto e = scene->engines.rbegin(); e != scene->engines.rend(); ++e)
+		if (auto* solver = dynamic_cast<MoreauJeanSolver*>(e->get())) return solver;
 	return nullptr;
 }
 

@@ -44,7 +44,7 @@ public:
 private:
 	// Common-plane contact of two cells into g's generic fields; false if they are farther than the alert distance.
 	bool detect(const Polyhedra& a, const Polyhedra& b, const State& st1, const State& st2, CellContactGeom& g, int keyOffset) const;
-	// The solver in O.engines (null if there is none): its fragment labels and rigid fragments.
+	// The last MoreauJeanSolver in O.engines (null if there is none): its fragment labels and rigid fragments.
 	const MoreauJeanSolver* solverEngine() const;
 	// Moves an intact interface's material points with the cells (placing them on first use).
 	bool updateInterface(BondedInterfaceGeom& g, const State& st1, const State& st2) const;

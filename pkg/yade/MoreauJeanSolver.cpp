@@ -535,13 +535,16 @@ void MoreauJeanSolver::action()
 				continue;
 			}
 			Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
-			std::map<int, Vector3r> previous, older;
-			const bool              extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
-			if (warmStart)
-				for (size_t k = 0; k < phys->impulses.size() && k < phys->impulseKeys.size(); ++k) {
-					previous[phys->impulseKeys[k]] = phys->impulses[k];
-					if (extrapolate) older[phys->impulseKeys[k]] = phys->olderImpulses[k];
-				}
+			const bool   extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
+			const size_t known       = warmStart ? std::min(phys->impulses.size(), phys->impulseKeys.size()) : 0;
+			// last step's impulse of the point with this key (the last one stored under it), -1 if none: a few points per
+			// interaction, so a scan (a map per interaction and step was a few allocations each)
+			auto lastStep = [&](int key) {
+				int found = -1;
+				for (size_t j = 0; j < known; ++j)
+					if (phys->impulseKeys[j] == key) found = int(j);
+				return found;
+			};
 			const Mat3 frame = frameOf(*geom);
 			for (size_t k = 0; k < geom->points1.size(); ++k) {
 				Point p;
@@ -558,8 +561,8 @@ void MoreauJeanSolver::action()
 				const Vec3 uf = bcm::solver::localVelocity(dofs, p);
 				// velocity before the free step, with the same lever arms
 				const Vec3 um = frame.transpose() * (startVelocity(sb, p.rb) - startVelocity(sa, p.ra));
-				auto       it = previous.find(geom->keys[k]);
-				p.r           = it != previous.end() ? Vec3(it->second) : Vec3::Zero();
+				const int  last = lastStep(geom->keys[k]);
+				p.r             = last >= 0 ? Vec3(phys->impulses[size_t(last)]) : Vec3::Zero();
 				if (cohesive) {
 					const bcm::law::CohesivePoint       q   = cohesivePoint(*geom, *bonded, k);
 					const bcm::law::InterfaceParameters par = parametersOf(*bonded);
@@ -569,9 +572,8 @@ void MoreauJeanSolver::action()
 					p.shift      = bcm::law::cohesiveShift(q, h, readingOf(*bonded));
 					// intact points only: a contact's impulse rises and falls within a collision, and past the peak the
 					// extrapolation would start NLGS far above the solution; an intact point's stays within its caps
-					auto was = older.find(geom->keys[k]);
-					if (it != previous.end() && was != older.end())
-						p.r = bcm::solver::projectOnCaps(Vec3(2 * it->second - was->second), bcm::solver::capsOf(p, 0));
+					if (last >= 0 && extrapolate)
+						p.r = bcm::solver::projectOnCaps(Vec3(2 * phys->impulses[size_t(last)] - phys->olderImpulses[size_t(last)]), bcm::solver::capsOf(p, 0));
 				} else {
 					const Real gap = geom->gap(k);
 					if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);

@@ -395,7 +395,7 @@ class Diagnostics(unittest.TestCase):
             self.assertEqual(sorted(glob.glob(os.path.join(folder, "step.*"))), sorted(os.path.join(folder, "step.%d" % i) for i, _ in hard))
             for i, points in hard:
                 with open(os.path.join(folder, "step.%d" % i)) as f:
-                    self.assertEqual(f.readline().split()[:2], ["bcm-problem", "1"])
+                    self.assertEqual(f.readline().split()[:2], ["bcm-problem", "2"])
                     lines = f.read().splitlines()
                 self.assertIn("points %d" % points, lines)
 
