@@ -200,9 +200,9 @@ namespace solver {
 		}
 
 		// The points as the sweeps read them: the caller's array, or (SweepLayout::into) a copy in the forward sweep's
-		// order, so that a sweep streams through memory instead of jumping (0.81 of the time per update at 1,000 cells,
-		// 0.94 at 100, replayed).  Whatever is summed over all points (Anderson's vectors, the laws' residual) is taken
-		// in the caller's order through `slot`, so the iteration is the same to the last bit in either layout.
+		// order, so that a sweep streams through memory instead of jumping (0.88 of the time per update at 1,000 cells,
+		// 0.97 on the default impact's hard steps, replayed).  Whatever is summed over all points (Anderson's vectors,
+		// the laws' residual) is taken in the caller's order through `slot`: the same iteration to the last bit.
 		struct SweepLayout {
 			std::vector<Point>* active;
 			std::vector<Point>  sorted;
@@ -270,7 +270,8 @@ namespace solver {
 		const size_t n = points.size();
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			// a step that is still unsolved after a few sweeps (most quiet steps take fewer) pays the copy once
-			if (sweep == settings.sweepLayoutAfter && settings.order == SweepOrder::Forward && !split) layout.into(points, order);
+			if (sweep == settings.sweepLayoutAfter && settings.order == SweepOrder::Forward && !split && settings.baseOrder.size() == n)
+				layout.into(points, order);
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
 			if (settings.andersonDepth > 0) gather(layout, n, x);
