@@ -35,10 +35,15 @@ namespace solver {
 
 	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho) { return (p.r - projectOnCaps(p.r - rho * u, capsOf(p, p.r[0]))) / rho; }
 
+	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const Point& p, double rhoScale)
+	{
+		return naturalResidual(p, localVelocity(bodies, p) + p.shift, rhoScale / p.W(0, 0)).squaredNorm();
+	}
+
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points, double rhoScale)
 	{
 		double sum = 0;
-		for (const Point& p : points) sum += naturalResidual(p, localVelocity(bodies, p) + p.shift, rhoScale / p.W(0, 0)).squaredNorm();
+		for (const Point& p : points) sum += squaredLawResidual(bodies, p, rhoScale);
 		return sum;
 	}
 

@@ -111,8 +111,9 @@ namespace solver {
 	// (Signorini, Coulomb or the cohesive caps), independent of ρ > 0 to first order.
 	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho);
 
-	// Σ_α |e_α|² over the points, e_α the natural residual of α's law at the bodies' present velocities with
-	// ρ_α = rhoScale / W_α,nn (its step in units of the point's compliance).
+	// |e_α|², e_α the natural residual of point α's law at the bodies' present velocities with ρ_α = rhoScale / W_α,nn
+	// (its step in units of the point's compliance); and its sum over the points, in their order.
+	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const Point& p, double rhoScale);
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points, double rhoScale);
 
 } // namespace solver

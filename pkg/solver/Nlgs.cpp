@@ -237,10 +237,7 @@ namespace solver {
 		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n)
 		{
 			double sum = 0;
-			for (size_t k = 0; k < n; ++k) {
-				const Point& p = points[k];
-				sum += naturalResidual(p, localVelocity(bodies, p) + p.shift, 1 / p.W(0, 0)).squaredNorm();
-			}
+			for (size_t k = 0; k < n; ++k) sum += squaredLawResidual(bodies, points[k], 1);
 			return sum;
 		}
 	}

@@ -186,13 +186,18 @@ struct ChainSolve {
 	bcm::solver::Report             report;
 	std::vector<bcm::solver::Point> points;
 };
-ChainSolve solveChain(int n, const bcm::solver::Settings& s)
+// The scene build(bodies) makes, solved with settings s.
+template <class Build> ChainSolve solveScene(Build build, const bcm::solver::Settings& s)
 {
 	std::vector<bcm::solver::BodyDofs> bodies;
 	ChainSolve                         out;
-	out.points = chain(bodies, n);
+	out.points = build(bodies);
 	out.report = bcm::solver::solve(bodies, out.points, s);
 	return out;
+}
+ChainSolve solveChain(int n, const bcm::solver::Settings& s)
+{
+	return solveScene([n](std::vector<bcm::solver::BodyDofs>& bodies) { return chain(bodies, n); }, s);
 }
 }
 
@@ -475,17 +480,17 @@ TEST(Nlgs, AndersonRestartsOnlyOnRisesAboveItsFactor)
 	s.recordHistory = true;
 	auto capped     = [&](double restart) {
 		s.andersonRestart = restart;
-		std::vector<BodyDofs> bodies;
-		ChainSolve            out;
-		out.points = randomCluster(bodies, 12, 2);
-		out.report = solve(bodies, out.points, s);
-		return out;
+		return solveScene([](std::vector<BodyDofs>& bodies) { return randomCluster(bodies, 12, 2); }, s);
+	};
+	// sweeps whose measure exceeds the last one's by more than `factor`
+	auto risesAbove = [](const Report& r, double factor) {
+		int count = 0;
+		for (size_t k = 1; k < r.history.size(); ++k) count += r.history[k] > factor * r.history[k - 1];
+		return count;
 	};
 	const ChainSolve every = capped(1), tolerant = capped(1.02), never = capped(std::numeric_limits<double>::infinity());
 	for (const ChainSolve* c : { &every, &tolerant, &never }) ASSERT_TRUE(c->report.converged);
-	int rises = 0, large = 0;
-	for (size_t k = 1; k < every.report.history.size(); ++k) rises += every.report.history[k] > every.report.history[k - 1];
-	for (size_t k = 1; k < tolerant.report.history.size(); ++k) large += tolerant.report.history[k] > 1.02 * tolerant.report.history[k - 1];
+	const int rises = risesAbove(every.report, 1), large = risesAbove(tolerant.report, 1.02);
 	ASSERT_GT(rises, 0);
 	EXPECT_EQ(every.report.andersonRestarts, rises);
 	EXPECT_EQ(tolerant.report.andersonRestarts, large);
