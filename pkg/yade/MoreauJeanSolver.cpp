@@ -711,7 +711,7 @@ void MoreauJeanSolver::action()
 		for (size_t k : refused) {
 			for (Body::id_t id : rigid[k].ids) rigidOf[id] = -1;
 			Retry& retry = refusedFragments.emplace(rigid[k].ids, Retry { 0, 0 }).first->second;
-			retry.next   = scene->iter + std::min(1 << std::min(retry.refusals, 4), 16); // 1, 2, 4, 8, then every 16 steps
+			retry.next   = scene->iter + (1 << std::min(retry.refusals, 8)); // 1, 2, 4, …, then every 256 steps
 			++retry.refusals;
 		}
 	}
