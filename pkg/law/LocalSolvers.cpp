@@ -33,29 +33,35 @@ namespace law {
 		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
 		const Vec2& s = S.values;
 		const Vec2  e = S.vectors.transpose() * d;
-		// Newton on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius converges monotonically from any λ >= 0 below
-		// the root (φ(0) < 0 here).  |x(λ)| >= |d|/(s_max + λ): the root is above |d|/radius - s_max, the start
-		// without a hint.  From a hint above the root the first step lands below it (concavity), clamped to that
-		// bound; the bound costs a square root and a division, so from a hint it is computed only if a step falls below 0.
+		// Halley on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius (φ(0) < 0 here).  |x(λ)| >= |d|/(s_max + λ): the
+		// root is above |d|/radius - s_max, the start without a hint.  A step can land below that bound, or below 0:
+		// it is clamped there (the bound costs a square root and a division, so from a hint it is computed only then).
 		const double inverseRadius = 1 / radius, largest = s.maxCoeff(), smallest = s.minCoeff();
 		const bool   fromHint      = hint && *hint > 0;
 		double       lower         = fromHint ? -1 : std::max(0., d.norm() * inverseRadius - largest);
 		double       lambda        = fromHint ? *hint : lower;
-		// With p_i = s_i + λ: |x| = N/D, N² = e₀²p₁² + e₁²p₀², D = p₀p₁, so φ = D/N - 1/radius and the Newton
-		// step φ/φ' = N²(D - N/radius) / (e₀²p₁³ + e₁²p₀³): one square root and one division per iteration
-		// (this loop is the sweeps' hot spot), and a positive denominator without cancellation.
+		// With p_i = s_i + λ, A = e₀²p₁², B = e₁²p₀²: |x| = N/D, N² = A + B, D = p₀p₁, φ = D/N - 1/radius, and
+		//   Newton's step  δ = φ/φ'  = N²(D - N/radius) / T,   T = A p₁ + B p₀ (> 0),
+		//   φ''/φ' = -3AB(s₁ - s₀)² / (D N² T),
+		// so that Halley's step δ/(1 - δφ''/2φ') = N²(D - N/radius) D T / (D T² + 1.5 (D - N/radius) AB (s₁ - s₀)²): one square
+		// root and one division per iteration, as Newton's (this loop is the sweeps' hot spot), and cubic convergence,
+		// which from the last sweep's multiplier most often needs a single step (Newton needed two: docs/benchmarks.md).
+		const double anisotropy = 1.5 * (s[1] - s[0]) * (s[1] - s[0]);
 		for (int it = 0; it < 100; ++it) {
 			const double p0 = s[0] + lambda, p1 = s[1] + lambda;
 			const double u = e[0] * p1, v = e[1] * p0;
-			const double N2 = u * u + v * v;
-			const double step = N2 * (p0 * p1 - std::sqrt(N2) * inverseRadius) / (e[0] * e[0] * p1 * p1 * p1 + e[1] * e[1] * p0 * p0 * p0);
+			const double A = u * u, B = v * v, N2 = A + B, D = p0 * p1, T = A * p1 + B * p0;
+			const double gap  = D - std::sqrt(N2) * inverseRadius;
+			// far below the root Halley's denominator can fall towards 0 (gap < 0): Newton's step there
+			const double halleyDenominator = D * T * T + gap * A * B * anisotropy;
+			const bool   halley            = halleyDenominator > 0.5 * D * T * T;
+			const double step              = N2 * gap * (halley ? D * T : 1.) / (halley ? halleyDenominator : T);
 			if (lower < 0 && lambda - step < 0) lower = std::max(0., d.norm() * inverseRadius - largest);
 			lambda = std::max(lower, lambda - step);
-			// Quadratic convergence: after a step of δ the error is ~δ²/p_min (the curvature of φ is ~1/p_min, p_min =
-			// s_min + λ), so a step below 1e-6 p_min leaves ~1e-12 p_min: stopping there saves the iteration that only
-			// confirmed it (from the last sweep's multiplier that was most calls' second and last).  The direction of x
-			// is then right to ~1e-12, and it is put on the circle exactly below.
-			if (std::abs(step) <= 1e-6 * (lambda + smallest)) break;
+			// Cubic convergence: after a step of δ the error is ~δ³/p_min² (φ's derivatives scale with 1/p_min, p_min =
+			// s_min + λ): a step below 1e-4 p_min left at most 3e-13 p_min over 3,000 random cases of eigenvalue ratios up
+			// to 1000.  The direction of x is then right to ~1e-13, and it is put on the circle exactly below.
+			if (std::abs(step) <= 1e-4 * (lambda + smallest)) break;
 		}
 		if (hint) *hint = lambda;
 		// x(λ) = -Q (e_i/p_i) is parallel to -Q (e₀p₁, e₁p₀): put on the circle exactly

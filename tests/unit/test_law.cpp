@@ -217,6 +217,38 @@ TEST(MinimizeInDisk, MultiplierHintsFromEitherSideGiveTheSameSolution)
 	EXPECT_EQ(inside, 0); // interior solution: no multiplier
 }
 
+// Halley's iteration (cubic) on the secular equation, stopped after a step below 1e-4 of the shifted smallest eigenvalue:
+// the KKT conditions on the circle must hold to round-off whatever the anisotropy and wherever the hint starts it.
+TEST(MinimizeInDisk, KktHoldsOverRandomAnisotropicProblemsFromAnyHint)
+{
+	std::mt19937                           rng(7);
+	std::uniform_real_distribution<double> logEigen(0, std::log(1000.)), angle(0, 2 * M_PI), logSize(-3, 8);
+	int                                    boundary = 0;
+	for (int trial = 0; trial < 500; ++trial) {
+		const double       a = angle(rng), b = angle(rng);
+		const Eigen::Matrix2d Q = Eigen::Rotation2Dd(a).toRotationMatrix();
+		const Mat2         S = Q * Vec2(std::exp(logEigen(rng)), std::exp(logEigen(rng))).asDiagonal() * Q.transpose();
+		const Vec2         d = std::exp(logSize(rng)) * Vec2(std::cos(b), std::sin(b));
+		const double       radius = 1;
+		double             exact  = -1;
+		const Vec2         x      = minimizeInDisk(DiskOperator(S), d, radius, &exact);
+		if (exact == 0) continue; // inside the disk
+		++boundary;
+		const double scale = (S * x).norm() + d.norm();
+		for (double hint : { 0.0, 1e-3 * exact, 0.5 * exact, 0.999 * exact, 1.001 * exact, 3 * exact, 1e3 * exact }) {
+			double     lambda = hint;
+			const Vec2 y      = minimizeInDisk(DiskOperator(S), d, radius, &lambda);
+			ASSERT_TRUE(y.allFinite()) << "trial " << trial << " hint " << hint;
+			EXPECT_NEAR(y.norm(), radius, 1e-15) << "trial " << trial;
+			// S y + d = -λ y, λ > 0
+			EXPECT_GT(lambda, 0);
+			EXPECT_LT((S * y + d + lambda * y).norm(), 1e-11 * scale) << "trial " << trial << " hint " << hint;
+			EXPECT_LT((y - x).norm(), 1e-11) << "trial " << trial << " hint " << hint;
+		}
+	}
+	EXPECT_GT(boundary, 200); // about half the cases: |S⁻¹d| > 1
+}
+
 TEST(InterfaceState, PlasticReadingKeepsTheOpeningAndSlipWhenStuck)
 {
 	CohesivePoint q;
