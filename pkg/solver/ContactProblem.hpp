@@ -56,6 +56,7 @@ namespace solver {
 		long   linearIterations = 0; // Newton: preconditioned CG iterations
 		int    joiningPoints = 0; // NLGS in domains: points joining two domains
 		int    andersonRestarts = 0; // NLGS: times Anderson's memory was dropped (Settings::andersonRestart)
+		int    pairedPoints = 0; // NLGS: points a sweep updated in pairs (Settings::pairedUpdates)
 		std::vector<double> history; // NLGS with Settings::recordHistory: the measure after each sweep
 		std::vector<double> lawHistory; // ... and the laws' residual where it was tested (VelocityOrResidual; -1 elsewhere)
 	};

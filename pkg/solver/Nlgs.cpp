@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <random>
 
 namespace bcm {
@@ -27,6 +28,96 @@ namespace solver {
 			size = 0;
 			return (p.W * asked).squaredNorm();
 		}
+
+		// Two points that share no moving body, updated together: their updates commute (each reads and writes only its
+		// own bodies), so this is updatePoint(p) then updatePoint(q) to the bit, with the two dependency chains of a point
+		// update (bodies' velocities -> local solve -> impulse on the bodies) side by side for the processor to overlap.
+		void updatePair(std::vector<BodyDofs>& bodies, Point& p, Point& q, const Settings& settings, double& termP, double& termQ, double& sizeP, double& sizeQ)
+		{
+			const Vec3 cp = localVelocity(bodies, p) - p.W * p.r + p.shift;
+			const Vec3 cq = localVelocity(bodies, q) - q.W * q.r + q.shift;
+			const Vec3 lp = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, cp, p.tensionCap, p.shearCap, &p.hints)
+			                                       : law::solveSignoriniCoulomb(p.W, p.Winv, cp, p.mu, p.r);
+			const Vec3 lq = q.law == Law::Cohesive ? law::solveCohesive(q.cohesive, cq, q.tensionCap, q.shearCap, &q.hints)
+			                                       : law::solveSignoriniCoulomb(q.W, q.Winv, cq, q.mu, q.r);
+			const Vec3 askedP = lp - p.r, askedQ = lq - q.r;
+			const Vec3 drP = settings.relaxation * askedP, drQ = settings.relaxation * askedQ;
+			applyImpulse(bodies, p, drP);
+			applyImpulse(bodies, q, drQ);
+			p.r += drP;
+			q.r += drQ;
+			if (settings.measure == Measure::Impulse) {
+				sizeP = p.r.squaredNorm();
+				sizeQ = q.r.squaredNorm();
+				termP = askedP.squaredNorm();
+				termQ = askedQ.squaredNorm();
+				return;
+			}
+			sizeP = sizeQ = 0;
+			termP = (p.W * askedP).squaredNorm();
+			termQ = (q.W * askedQ).squaredNorm();
+		}
+
+		// A forward sweep with the points of two consecutive runs (an interface's points, in the sweep's order) that share
+		// no moving body updated in pairs: runs r0 r1 r2 and s0 s1 become (r0, s0) (r1, s1) r2, the same updates in an
+		// order that only commutes independent ones, and the same bits (the measure's terms are kept per point and added
+		// in the sweep's order, as sweepOnce adds them).  ~90 % of an impact's points are paired; 0.91 of the time per
+		// update on the default impact's steps, replayed (docs/benchmarks.md).  Built on positions in the sweep's order,
+		// which stay valid when the points are copied into that order (SweepLayout).
+		struct PairedSweep {
+			static constexpr uint32_t                  single = 0xffffffffu;
+			std::vector<std::pair<uint32_t, uint32_t>> slots; // positions; second == single: a point on its own
+			std::vector<double>                        terms, sizes; // per position
+			int                                        pairedPoints = 0;
+			PairedSweep(const std::vector<Point>& stored, const std::vector<size_t>& order, const std::vector<BodyDofs>& bodies)
+			{
+				const size_t n = order.size();
+				terms.resize(n);
+				sizes.resize(n);
+				auto point  = [&](size_t k) -> const Point& { return stored[order[k]]; };
+				auto runEnd = [&](size_t i) {
+					size_t j = i + 1;
+					while (j < n && point(j).a == point(i).a && point(j).b == point(i).b) ++j;
+					return j;
+				};
+				auto shares = [&](const Point& x, const Point& y) {
+					for (int body : { x.a, x.b })
+						if (!bodies[size_t(body)].fixed && (body == y.a || body == y.b)) return true;
+					return false;
+				};
+				for (size_t i = 0; i < n;) {
+					const size_t e = runEnd(i);
+					if (e < n && !shares(point(i), point(e))) {
+						const size_t f = runEnd(e);
+						size_t       x = i, y = e;
+						for (; x < e && y < f; ++x, ++y) {
+							slots.emplace_back(uint32_t(x), uint32_t(y));
+							pairedPoints += 2;
+						}
+						for (; x < e; ++x) slots.emplace_back(uint32_t(x), single);
+						for (; y < f; ++y) slots.emplace_back(uint32_t(y), single);
+						i = f;
+					} else {
+						for (size_t x = i; x < e; ++x) slots.emplace_back(uint32_t(x), single);
+						i = e;
+					}
+				}
+			}
+			std::pair<double, double> sweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings, long& updates)
+			{
+				for (const auto& [i, j] : slots) {
+					if (j == single) terms[i] = updatePoint(bodies, points[order[i]], settings, sizes[i]);
+					else updatePair(bodies, points[order[i]], points[order[j]], settings, terms[i], terms[j], sizes[i], sizes[j]);
+				}
+				double change = 0, size = 0;
+				for (size_t k = 0; k < terms.size(); ++k) {
+					change += terms[k];
+					size += sizes[k];
+				}
+				updates += long(terms.size());
+				return { change, size };
+			}
+		};
 
 		// The forward order split by domain: points inside domain d (in `order`'s order) form part d, the
 		// points joining two domains (or touching no moving body of one) the last part.
@@ -265,6 +356,12 @@ namespace solver {
 		held.reserve(points.size());
 		SweepLayout layout(points);
 		const size_t n = points.size();
+		// forward sweeps without compression passes (whose revisits follow the points carrying compression) go in pairs
+		std::optional<PairedSweep> paired;
+		if (settings.order == SweepOrder::Forward && !split && settings.compressionPasses <= 0 && settings.pairedUpdates) {
+			paired.emplace(points, order, bodies);
+			rep.pairedPoints = paired->pairedPoints;
+		}
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			// a step that is still unsolved after a few sweeps (most quiet steps take fewer) pays the copy once
 			if (sweep == settings.sweepLayoutAfter && settings.order == SweepOrder::Forward && !split && settings.baseOrder.size() == n)
@@ -273,7 +370,9 @@ namespace solver {
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
 			if (settings.andersonDepth > 0) gather(layout, n, x);
 			if (split) rep.updates += long(points.size());
-			auto [change, size] = split ? domainSweep(bodies, points, parts, settings) : sweepOnce(bodies, *layout.active, order, backward, settings, held, rep.updates);
+			auto [change, size] = split    ? domainSweep(bodies, points, parts, settings)
+			                      : paired ? paired->sweep(bodies, *layout.active, order, settings, rep.updates)
+			                               : sweepOnce(bodies, *layout.active, order, backward, settings, held, rep.updates);
 			if (settings.measure != Measure::Impulse) size = velocity;
 			if (settings.measure == Measure::Residual) change = lawResidual(bodies, layout, n);
 			rep.sweeps   = sweep + 1;

@@ -38,6 +38,9 @@ namespace solver {
 		// sweep's order for the rest of the solve, so that a sweep reads memory in sequence.  The same iteration to the
 		// last bit; it pays on steps that take many sweeps and on large scenes.
 		int        sweepLayoutAfter = 30;
+		// Forward sweeps without domains or compression passes: consecutive interfaces that share no moving body have
+		// their points updated in pairs (the same updates, commuted where independent: the same bits), 0.9 of the time.
+		bool       pairedUpdates = true;
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		// Anderson's memory is dropped when a sweep's measure exceeds the last sweep's by more than this factor (>= 1).
 		// Combined iterates are not monotone: with 1 every rise of a fraction of a percent restarted it, and a step could

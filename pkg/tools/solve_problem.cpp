@@ -18,7 +18,7 @@ using namespace bcm::solver;
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -42,8 +42,9 @@ int main(int argc, char** argv)
 			else if (key == "velocityFloor") settings.velocityFloor = std::stod(value);
 			else if (key == "order" && orders.count(value)) settings.order = orders.at(value);
 			else if (key == "relaxation") settings.relaxation = std::stod(value);
+			else if (key == "paired") settings.pairedUpdates = std::stoi(value) != 0;
 			else if (key == "repeat") repeat = std::max(1, std::stoi(value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, repeat)");
 		}
 		Report rep;
 		double seconds = 0;

@@ -468,6 +468,39 @@ TEST(Solvers, DomainsGiveBitIdenticalResultsOnOneAndTwoThreads)
 // Points copied into the sweep's order partway through a solve (or at once, or never) give the same iteration to the
 // last bit: the sums over all points (Anderson's vectors, the laws' residual, the final V = V_free + M⁻¹Hr) keep the
 // caller's order.
+// Points of consecutive interfaces that share no moving body are updated in pairs: the same updates, commuted where they
+// are independent, so the same iterate to the last bit, in the stored order or a jumbled one, with the points copied
+// into sweep order or not.
+TEST(Solvers, PairedUpdatesGiveTheSameBitsAsOneAtATime)
+{
+	const Scene base = clusterOnGround(1.0, 0.05, true);
+	std::vector<size_t> jumbled(base.points.size());
+	for (size_t k = 0; k < jumbled.size(); ++k) jumbled[k] = (7 * k + 3) % jumbled.size();
+	for (const auto& order : { std::vector<size_t>(), jumbled })
+		for (int after : { -1, 0, 5 }) {
+			Settings set;
+			set.tolerance        = 1e-10;
+			set.maxSweeps        = 100000;
+			set.measure          = Measure::VelocityOrResidual;
+			set.baseOrder        = order;
+			set.sweepLayoutAfter = after;
+			set.pairedUpdates    = false;
+			Scene        one     = base;
+			const Report r0      = solve(one.bodies, one.points, set);
+			ASSERT_TRUE(r0.converged);
+			ASSERT_GT(r0.sweeps, 12);
+			EXPECT_EQ(r0.pairedPoints, 0);
+			set.pairedUpdates = true;
+			Scene        two  = base;
+			const Report r    = solve(two.bodies, two.points, set);
+			EXPECT_GT(r.pairedPoints, int(base.points.size()) / 4) << "jumbled " << !order.empty();
+			EXPECT_EQ(r.sweeps, r0.sweeps);
+			EXPECT_EQ(r.residual, r0.residual);
+			for (size_t k = 0; k < two.points.size(); ++k) EXPECT_EQ(two.points[k].r, one.points[k].r) << "point " << k;
+			for (size_t k = 0; k < two.bodies.size(); ++k) EXPECT_EQ(two.bodies[k].v, one.bodies[k].v) << "body " << k;
+		}
+}
+
 TEST(Solvers, ThePointsCopiedIntoSweepOrderGiveTheSameBits)
 {
 	Settings set;
