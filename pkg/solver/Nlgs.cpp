@@ -18,7 +18,7 @@ namespace solver {
 			// measured: the correction the point's law asks for, not the relaxed one applied (ω < 1 would otherwise stop
 			// the iteration when it is ω times closer to its tolerance than it is; ω = 1: the same bits)
 			const Vec3 asked = local - p.r;
-			const Vec3 dr    = settings.relaxation * asked;
+			const Vec3 dr    = settings.relaxation == 1 ? asked : Vec3(settings.relaxation * asked);
 			applyImpulse(bodies, p, dr);
 			p.r += dr;
 			if (settings.measure == Measure::Impulse) {
@@ -41,7 +41,8 @@ namespace solver {
 			const Vec3 lq = q.law == Law::Cohesive ? law::solveCohesive(q.cohesive, cq, q.tensionCap, q.shearCap, &q.hints)
 			                                       : law::solveSignoriniCoulomb(q.W, q.Winv, cq, q.mu, q.r);
 			const Vec3 askedP = lp - p.r, askedQ = lq - q.r;
-			const Vec3 drP = settings.relaxation * askedP, drQ = settings.relaxation * askedQ;
+			const bool relaxed = settings.relaxation != 1;
+			const Vec3 drP = relaxed ? Vec3(settings.relaxation * askedP) : askedP, drQ = relaxed ? Vec3(settings.relaxation * askedQ) : askedQ;
 			applyImpulse(bodies, p, drP);
 			applyImpulse(bodies, q, drQ);
 			p.r += drP;
@@ -348,6 +349,7 @@ namespace solver {
 		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
 		Anderson        anderson(size_t(std::max(0, settings.andersonDepth)));
 		Eigen::VectorXd x, g, nxt, velocities, nextVelocities;
+		bool            scattered = false; // the points' impulses are nxt's
 		double          lastResidual = 1e300;
 		const bool      split        = settings.order == SweepOrder::Forward && settings.domains > 1 && !settings.bodyDomain.empty();
 		const auto      parts        = split ? splitByDomain(points, order, settings) : std::vector<std::vector<size_t>>();
@@ -368,7 +370,12 @@ namespace solver {
 				layout.into(points, order);
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
-			if (settings.andersonDepth > 0) gather(layout, n, x);
+			// the impulses before the sweep: after an Anderson step they are the combination just scattered, to the bit
+			if (settings.andersonDepth > 0) {
+				if (scattered) x.swap(nxt);
+				else gather(layout, n, x);
+				scattered = false;
+			}
 			if (split) rep.updates += long(points.size());
 			auto [change, size] = split    ? domainSweep(bodies, points, parts, settings)
 			                      : paired ? paired->sweep(bodies, *layout.active, order, settings, rep.updates)
@@ -408,6 +415,7 @@ namespace solver {
 				anderson.next(x, g, nxt, velocities, nextVelocities);
 				for (size_t k = 0; k < n; ++k) layout[k].r = nxt.segment<3>(Eigen::Index(3 * k));
 				scatterVelocities(nextVelocities, bodies);
+				scattered = true;
 			}
 		}
 		if (settings.relaxation != 1) {
