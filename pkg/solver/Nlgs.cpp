@@ -1,4 +1,5 @@
 #include "Nlgs.hpp"
+#include "law/InterfaceLaw.hpp"
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -340,6 +341,10 @@ namespace solver {
 		const std::vector<BodyDofs> free = bodies; // velocities without impulses, to re-apply accelerated ones
 		applyAllImpulses(bodies, free, points);
 		if (points.empty()) return rep;
+		// a cohesive point whose warm start sits at its tension cap is first solved that way (one disk minimisation instead
+		// of two, the same optimum: solveCohesive checks it): most intact points of an impact do, step after step
+		for (Point& p : points)
+			if (p.law == Law::Cohesive && law::atTensionCap(p.r, p.tensionCap)) p.hints.tensionBound = true;
 		std::vector<size_t> order(points.size());
 		std::iota(order.begin(), order.end(), 0);
 		if (settings.baseOrder.size() == points.size()) order = settings.baseOrder;

@@ -174,6 +174,26 @@ TEST(Solvers, PulledBondedPairHoldsBelowAndOpensAboveTheStrength)
 	}
 }
 
+// A warm start at the tension cap has NLGS try each point tension-bound first: right (pulled apart, every point opens)
+// or wrong (held together, the points end inside their caps), the solution is the one from a zero warm start.
+TEST(Solvers, WarmStartAtTheTensionCapReachesTheSameSolution)
+{
+	for (double pull : { 0.5, 4.0 }) {
+		Scene s;
+		const int a = s.add(cube(1), Vec3(0, 0, 0)), b = s.add(cube(1), Vec3(1, 0, 0));
+		s.bodies[b].v[0] += pull;
+		for (double y : { -0.5, 0.5 })
+			for (double z : { -0.5, 0.5 }) s.point(a, b, Vec3(0.5, y, z), Vec3::UnitX(), Law::Cohesive, 0.25, 0);
+		for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
+		Scene atCap = s;
+		for (Point& p : atCap.points) p.r = Vec3(-p.tensionCap, 0, 0);
+		EXPECT_TRUE(solve(s.bodies, s.points, tightNlgs()).converged);
+		EXPECT_TRUE(solve(atCap.bodies, atCap.points, tightNlgs()).converged);
+		for (int k : { a, b }) EXPECT_NEAR((s.bodies[k].v - atCap.bodies[k].v).norm(), 0, 1e-10) << "pull " << pull;
+		for (size_t k = 0; k < s.points.size(); ++k) EXPECT_NEAR((s.points[k].r - atCap.points[k].r).norm(), 0, 1e-10) << "pull " << pull;
+	}
+}
+
 namespace {
 // A 4 × 4 × 2 block of unit cubes bonded face to face (4 points per face), falling at `speed` onto the
 // ground through frictional points under its bottom layer (or under one corner cell only).
