@@ -10,18 +10,20 @@ namespace bcm {
 namespace solver {
 
 	namespace {
-		// The local solve of one point and its impulse update; returns the point's term of the convergence measure.
-		double updatePoint(std::vector<BodyDofs>& bodies, Point& p, const Settings& settings, double& size)
+		// A point update in its three stages, so that two independent ones can be interleaved (updatePair).
+		// 1. The point's local problem: u = W r + c with c = its velocity without its own impulse, plus the law's shift.
+		[[gnu::always_inline]] inline Vec3 localShift(const std::vector<BodyDofs>& bodies, const Point& p) { return localVelocity(bodies, p) - p.W * p.r + p.shift; }
+		// 2. Its law's exact solution.
+		[[gnu::always_inline]] inline Vec3 localSolution(Point& p, const Vec3& c)
 		{
-			const Vec3 c = localVelocity(bodies, p) - p.W * p.r + p.shift;
-			const Vec3 local = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, &p.hints)
-			                                          : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
-			// measured: the correction the point's law asks for, not the relaxed one applied (ω < 1 would otherwise stop
-			// the iteration when it is ω times closer to its tolerance than it is; ω = 1: the same bits)
-			const Vec3 asked = local - p.r;
-			const Vec3 dr    = settings.relaxation == 1 ? asked : Vec3(settings.relaxation * asked);
-			applyImpulse(bodies, p, dr);
-			p.r += dr;
+			return p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, &p.hints) : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
+		}
+		// 3. The (relaxed) correction applied to the bodies and the impulse; returns the point's term of the convergence
+		// measure.  Measured: the correction the law asks for, not the relaxed one applied (ω < 1 would otherwise stop the
+		// iteration when it is ω times closer to its tolerance than it is; ω = 1: the same bits).
+		[[gnu::always_inline]] inline Vec3 relaxed(const Vec3& asked, const Settings& settings) { return settings.relaxation == 1 ? asked : Vec3(settings.relaxation * asked); }
+		[[gnu::always_inline]] inline double measured(const Point& p, const Vec3& asked, const Settings& settings, double& size)
+		{
 			if (settings.measure == Measure::Impulse) {
 				size = p.r.squaredNorm();
 				return asked.squaredNorm();
@@ -30,40 +32,37 @@ namespace solver {
 			return (p.W * asked).squaredNorm();
 		}
 
+		// The local solve of one point and its impulse update; returns the point's term of the convergence measure.
+		double updatePoint(std::vector<BodyDofs>& bodies, Point& p, const Settings& settings, double& size)
+		{
+			const Vec3 asked = localSolution(p, localShift(bodies, p)) - p.r;
+			const Vec3 dr    = relaxed(asked, settings);
+			applyImpulse(bodies, p, dr);
+			p.r += dr;
+			return measured(p, asked, settings, size);
+		}
+
 		// Two points that share no moving body, updated together: their updates commute (each reads and writes only its
 		// own bodies), so this is updatePoint(p) then updatePoint(q) to the bit, with the two dependency chains of a point
 		// update (bodies' velocities -> local solve -> impulse on the bodies) side by side for the processor to overlap.
 		void updatePair(std::vector<BodyDofs>& bodies, Point& p, Point& q, const Settings& settings, double& termP, double& termQ, double& sizeP, double& sizeQ)
 		{
-			const Vec3 cp = localVelocity(bodies, p) - p.W * p.r + p.shift;
-			const Vec3 cq = localVelocity(bodies, q) - q.W * q.r + q.shift;
-			const Vec3 lp = p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, cp, p.tensionCap, p.shearCap, &p.hints)
-			                                       : law::solveSignoriniCoulomb(p.W, p.Winv, cp, p.mu, p.r);
-			const Vec3 lq = q.law == Law::Cohesive ? law::solveCohesive(q.cohesive, cq, q.tensionCap, q.shearCap, &q.hints)
-			                                       : law::solveSignoriniCoulomb(q.W, q.Winv, cq, q.mu, q.r);
-			const Vec3 askedP = lp - p.r, askedQ = lq - q.r;
-			const bool relaxed = settings.relaxation != 1;
-			const Vec3 drP = relaxed ? Vec3(settings.relaxation * askedP) : askedP, drQ = relaxed ? Vec3(settings.relaxation * askedQ) : askedQ;
+			const Vec3 cp = localShift(bodies, p), cq = localShift(bodies, q);
+			const Vec3 askedP = localSolution(p, cp) - p.r;
+			const Vec3 askedQ = localSolution(q, cq) - q.r;
+			const Vec3 drP = relaxed(askedP, settings), drQ = relaxed(askedQ, settings);
 			applyImpulse(bodies, p, drP);
 			applyImpulse(bodies, q, drQ);
 			p.r += drP;
 			q.r += drQ;
-			if (settings.measure == Measure::Impulse) {
-				sizeP = p.r.squaredNorm();
-				sizeQ = q.r.squaredNorm();
-				termP = askedP.squaredNorm();
-				termQ = askedQ.squaredNorm();
-				return;
-			}
-			sizeP = sizeQ = 0;
-			termP = (p.W * askedP).squaredNorm();
-			termQ = (q.W * askedQ).squaredNorm();
+			termP = measured(p, askedP, settings, sizeP);
+			termQ = measured(q, askedQ, settings, sizeQ);
 		}
 
 		// A forward sweep with the points of two consecutive runs (an interface's points, in the sweep's order) that share
 		// no moving body updated in pairs: runs r0 r1 r2 and s0 s1 become (r0, s0) (r1, s1) r2, the same updates in an
 		// order that only commutes independent ones, and the same bits (the measure's terms are kept per point and added
-		// in the sweep's order, as sweepOnce adds them).  ~90 % of an impact's points are paired; 0.91 of the time per
+		// in the sweep's order, as sweepOnce adds them).  ~90 % of an impact's points are paired; 0.90 of the time per
 		// update on the default impact's steps, replayed (docs/benchmarks.md).  Built on positions in the sweep's order,
 		// which stay valid when the points are copied into that order (SweepLayout).
 		struct PairedSweep {
