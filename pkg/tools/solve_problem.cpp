@@ -1,7 +1,8 @@
 // Solves a contact problem written by MoreauJeanSolver.dumpFile with NLGS, and prints one JSON line: sweeps,
 // convergence, time, ns per point update.  For developing and timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
-//                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [repeat=N]
+//                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V]
+//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [repeat=N]
 // Settings not given are the step's own.
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
@@ -12,8 +13,23 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 using namespace bcm::solver;
+
+namespace {
+	// key=value's value as a number; a value that is not one (or has trailing characters) is named in the error
+	template <class T> T numberOf(const std::string& key, const std::string& value)
+	{
+		size_t used = 0;
+		try {
+			const T x = std::is_integral<T>::value ? T(std::stol(value, &used)) : T(std::stod(value, &used));
+			if (used == value.size()) return x;
+		} catch (const std::exception&) {
+		}
+		throw std::invalid_argument(key + "=" + value + ": not " + (std::is_integral<T>::value ? "an integer" : "a number"));
+	}
+}
 
 int main(int argc, char** argv)
 {
@@ -31,19 +47,19 @@ int main(int argc, char** argv)
 			const std::string arg = argv[k];
 			const size_t      eq  = arg.find('=');
 			const std::string key = arg.substr(0, eq), value = eq == std::string::npos ? "" : arg.substr(eq + 1);
-			if (key == "tolerance") settings.tolerance = std::stod(value);
+			if (key == "tolerance") settings.tolerance = numberOf<double>(key, value);
 			else if (key == "measure" && measures.count(value)) settings.measure = measures.at(value);
-			else if (key == "maxSweeps") settings.maxSweeps = std::stoi(value);
-			else if (key == "anderson") settings.andersonDepth = std::stoi(value);
-			else if (key == "andersonRestart") settings.andersonRestart = std::stod(value);
-			else if (key == "sweepLayoutAfter") settings.sweepLayoutAfter = std::stoi(value);
-			else if (key == "residualEvery") settings.residualEvery = std::stoi(value);
-			else if (key == "compressionPasses") settings.compressionPasses = std::stoi(value);
-			else if (key == "velocityFloor") settings.velocityFloor = std::stod(value);
+			else if (key == "maxSweeps") settings.maxSweeps = numberOf<int>(key, value);
+			else if (key == "anderson") settings.andersonDepth = numberOf<int>(key, value);
+			else if (key == "andersonRestart") settings.andersonRestart = numberOf<double>(key, value);
+			else if (key == "sweepLayoutAfter") settings.sweepLayoutAfter = numberOf<int>(key, value);
+			else if (key == "residualEvery") settings.residualEvery = numberOf<int>(key, value);
+			else if (key == "compressionPasses") settings.compressionPasses = numberOf<int>(key, value);
+			else if (key == "velocityFloor") settings.velocityFloor = numberOf<double>(key, value);
 			else if (key == "order" && orders.count(value)) settings.order = orders.at(value);
-			else if (key == "relaxation") settings.relaxation = std::stod(value);
-			else if (key == "paired") settings.pairedUpdates = std::stoi(value) != 0;
-			else if (key == "repeat") repeat = std::max(1, std::stoi(value));
+			else if (key == "relaxation") settings.relaxation = numberOf<double>(key, value);
+			else if (key == "paired") settings.pairedUpdates = numberOf<int>(key, value) != 0;
+			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
 			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, repeat)");
 		}
 		Report rep;

@@ -109,6 +109,18 @@ class Outputs(unittest.TestCase):
             self.assertLess(len(written), r["steps"] + 1)
             with self.assertRaises(TypeError):
                 run(ImpactSettings(velocity=6.0, end_time=4e-7, **SMALL), progress=None, dump_dir=folder, dump_above=1.5)
+            # replayed without YADE: points updated in pairs or one at a time, the same bits; a bad value is named
+            tool = os.path.join(os.environ.get("BCM_BUILD_DIR", os.path.join(REPO, "build")), "bcm_solve_problem")
+            step = os.path.join(folder, sorted(written)[0])
+            replays = [subprocess.run([tool, step, "paired=%d" % k], capture_output=True, text=True) for k in (0, 1)]
+            for p in replays:
+                self.assertEqual(p.returncode, 0, p.stderr)
+            one, two = (json.loads(p.stdout) for p in replays)
+            self.assertGreater(one["sweeps"], 0)
+            self.assertEqual((one["sweeps"], one["residual"]), (two["sweeps"], two["residual"]))
+            bad = subprocess.run([tool, step, "maxSweeps=12x"], capture_output=True, text=True)
+            self.assertEqual(bad.returncode, 1)
+            self.assertIn("maxSweeps=12x: not an integer", bad.stderr)
 
     def test_both_surface_conventions_are_reported(self):
         r = small_impact(10.0, seed=2)
