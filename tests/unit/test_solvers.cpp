@@ -145,16 +145,26 @@ TEST(Solvers, RestingStackCarriesTheWeightAbove)
 	}
 }
 
+namespace {
+// Two unit cubes side by side along x (bodies 0 and 1), bonded by 4 points of cap 0.25 each (1 in all); the right one
+// pulled by `pull` (the pull's impulse over the step, per unit mass).
+Scene pulledPair(double pull)
+{
+	Scene     s;
+	const int a = s.add(cube(1), Vec3(0, 0, 0)), b = s.add(cube(1), Vec3(1, 0, 0));
+	s.bodies[b].v[0] += pull;
+	for (double y : { -0.5, 0.5 })
+		for (double z : { -0.5, 0.5 }) s.point(a, b, Vec3(0.5, y, z), Vec3::UnitX(), Law::Cohesive, 0.25, 0);
+	for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
+	return s;
+}
+}
+
 TEST(Solvers, PulledBondedPairHoldsBelowAndOpensAboveTheStrength)
 {
-	// two unit cubes side by side along x, bonded by 4 points of cap c each; the right one pulled by P (impulse)
-	for (double pull : { 0.5, 4.0 }) { // total cap 4 × 0.25 = 1: below, then above
-		Scene s;
-		const int a = s.add(cube(1), Vec3(0, 0, 0)), b = s.add(cube(1), Vec3(1, 0, 0));
-		s.bodies[b].v[0] += pull; // the pull's impulse over the step, per unit mass
-		for (double y : { -0.5, 0.5 })
-			for (double z : { -0.5, 0.5 }) s.point(a, b, Vec3(0.5, y, z), Vec3::UnitX(), Law::Cohesive, 0.25, 0);
-		for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
+	for (double pull : { 0.5, 4.0 }) { // below the total cap, then above
+		Scene          s = pulledPair(pull);
+		const int      a = 0, b = 1;
 		Scene          t = s;
 		ProximalNewton solver;
 		EXPECT_TRUE(solver.solve(s.bodies, s.points, tightNewton()).converged);
@@ -179,13 +189,9 @@ TEST(Solvers, PulledBondedPairHoldsBelowAndOpensAboveTheStrength)
 TEST(Solvers, WarmStartAtTheTensionCapReachesTheSameSolution)
 {
 	for (double pull : { 0.5, 4.0 }) {
-		Scene s;
-		const int a = s.add(cube(1), Vec3(0, 0, 0)), b = s.add(cube(1), Vec3(1, 0, 0));
-		s.bodies[b].v[0] += pull;
-		for (double y : { -0.5, 0.5 })
-			for (double z : { -0.5, 0.5 }) s.point(a, b, Vec3(0.5, y, z), Vec3::UnitX(), Law::Cohesive, 0.25, 0);
-		for (Point& p : s.points) p.uRef = localVelocity(s.bodies, p);
-		Scene atCap = s;
+		Scene     s = pulledPair(pull);
+		const int a = 0, b = 1;
+		Scene     atCap = s;
 		for (Point& p : atCap.points) p.r = Vec3(-p.tensionCap, 0, 0);
 		EXPECT_TRUE(solve(s.bodies, s.points, tightNlgs()).converged);
 		EXPECT_TRUE(solve(atCap.bodies, atCap.points, tightNlgs()).converged);
