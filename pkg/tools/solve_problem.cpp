@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -18,16 +19,25 @@
 using namespace bcm::solver;
 
 namespace {
-	// key=value's value as a number; a value that is not one (or has trailing characters) is named in the error
+	// key=value's value as a number; a value that is not one (trailing characters, or an integer beyond int) is named
+	// in the error
 	template <class T> T numberOf(const std::string& key, const std::string& value)
 	{
 		size_t used = 0;
 		try {
-			const T x = std::is_integral<T>::value ? T(std::stol(value, &used)) : T(std::stod(value, &used));
-			if (used == value.size()) return x;
+			if constexpr (std::is_integral<T>::value) {
+				const long x = std::stol(value, &used);
+				if (used == value.size() && x >= std::numeric_limits<T>::min() && x <= std::numeric_limits<T>::max()) return T(x);
+			} else {
+				const T x = T(std::stod(value, &used));
+				if (used == value.size()) return x;
+			}
 		} catch (const std::exception&) {
 		}
-		throw std::invalid_argument(key + "=" + value + ": not " + (std::is_integral<T>::value ? "an integer" : "a number"));
+		if constexpr (std::is_integral<T>::value)
+			throw std::invalid_argument(key + "=" + value + ": not an integer in [" + std::to_string(std::numeric_limits<T>::min()) + ", "
+			                            + std::to_string(std::numeric_limits<T>::max()) + "]");
+		throw std::invalid_argument(key + "=" + value + ": not a number");
 	}
 }
 
