@@ -204,23 +204,38 @@ namespace solver {
 			return { change, size };
 		}
 
-		// x·y with four partial sums: YADE builds Eigen unvectorised, and its dot is then one serial chain of additions,
-		// latency-bound (Anderson's ~12 dot products of 3N per sweep cost a tenth of the solve that way)
-		double dot(const Eigen::VectorXd& x, const Eigen::VectorXd& y)
-		{
-			const Eigen::Index n = x.size();
-			double             s[4] = { 0, 0, 0, 0 };
-			Eigen::Index       k    = 0;
-			for (; k + 4 <= n; k += 4)
-				for (int j = 0; j < 4; ++j) s[j] += x[k + j] * y[k + j];
-			for (; k < n; ++k) s[0] += x[k] * y[k];
-			return (s[0] + s[1]) + (s[2] + s[3]);
-		}
+		// Four partial sums per dot product: YADE builds Eigen unvectorised, and its dot is then one serial chain of
+		// additions, latency-bound.  Lanes accumulate x[k]·y[k] at k mod 4, the last n mod 4 terms go to lane 0.
+		struct DotLanes {
+			double s[4] = { 0, 0, 0, 0 };
+			double sum() const { return (s[0] + s[1]) + (s[2] + s[3]); }
+			// adds the terms [begin, end): begin a multiple of 4, and end one as well unless it is the vectors' end
+			// (the lanes in locals: in s[] the compiler must assume x and y may alias them, and keeps them in memory)
+			void add(const double* x, const double* y, Eigen::Index begin, Eigen::Index end)
+			{
+				double       s0 = s[0], s1 = s[1], s2 = s[2], s3 = s[3];
+				Eigen::Index k  = begin;
+				for (; k + 4 <= end; k += 4) {
+					s0 += x[k] * y[k];
+					s1 += x[k + 1] * y[k + 1];
+					s2 += x[k + 2] * y[k + 2];
+					s3 += x[k + 3] * y[k + 3];
+				}
+				for (; k < end; ++k) s0 += x[k] * y[k];
+				s[0] = s0;
+				s[1] = s1;
+				s[2] = s2;
+				s[3] = s3;
+			}
+		};
 
 		// Anderson acceleration (type II) of the fixed point r = G(r), G one sweep: the next iterate combines
 		// the last `depth` sweep results so as to minimise the combined residual G(r) - r.  The least-squares
 		// problem min |f - ΔF γ| is solved through its m×m normal equations, whose Gram matrix is updated
 		// by one column per sweep (m dot products), instead of a QR of the 3N×m matrix every sweep.
+		// The 3N-vectors (N up to tens of thousands of points: megabytes each) are swept in blocks that stay in the
+		// first-level cache, every quantity of a block computed while it is there: two passes over memory per sweep
+		// instead of ~4m + 10 (the dot products' lanes run on across blocks, so the sums are the unblocked ones, to the bit).
 		class Anderson {
 		public:
 			explicit Anderson(size_t depth) : depth(depth), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
@@ -229,39 +244,67 @@ namespace solver {
 			// affine in the impulses, so the same combination gives them without re-applying every impulse.
 			void next(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& out, const Eigen::VectorXd& velocities, Eigen::VectorXd& velocitiesOut)
 			{
-				f = g - x;
-				if (hasLast) {
-					const size_t slot = count < depth ? count : oldest;
-					if (dF.size() < depth) {
-						dF.emplace_back(f.size());
-						dG.emplace_back(f.size());
-						dV.emplace_back(velocities.size());
-					}
-					dF[slot] = f - lastF;
-					dG[slot] = g - lastG;
-					dV[slot] = velocities - lastV;
-					if (count < depth) ++count;
-					else oldest = (oldest + 1) % depth;
-					for (size_t j = 0; j < count; ++j) gram(slot, j) = gram(j, slot) = dot(dF[slot], dF[j]);
-				}
-				lastF         = f;
-				lastG         = g;
-				lastV         = velocities;
-				hasLast       = true;
-				out           = g;
+				const Eigen::Index n = g.size();
+				out.resize(n);
 				velocitiesOut = velocities;
-				if (count == 0) return;
-				const Eigen::Index m = Eigen::Index(count);
-				Eigen::VectorXd    rhs(m);
-				for (Eigen::Index j = 0; j < m; ++j) rhs[j] = dot(dF[j], f);
-				Eigen::MatrixXd G = gram.topLeftCorner(m, m);
+				if (!hasLast) { // f = g - x and g become the last ones; the iterate is the sweep's
+					lastF   = g - x;
+					lastG   = g;
+					lastV   = velocities;
+					hasLast = true;
+					out     = g;
+					return;
+				}
+				const size_t slot = count < depth ? count : oldest;
+				if (dF.size() < depth) {
+					dF.emplace_back(n);
+					dG.emplace_back(n);
+					dV.emplace_back(velocities.size());
+				}
+				if (count < depth) ++count;
+				else oldest = (oldest + 1) % depth;
+				const size_t m = count;
+				dV[slot]       = velocities - lastV;
+				lastV          = velocities;
+				// one pass: f = g - x (kept as the next lastF), the new columns ΔF = f - f⁻, ΔG = g - g⁻, and the
+				// partial sums of ΔF_slot·ΔF_j (the Gram matrix's new row) and ΔF_j·f (the right-hand side)
+				std::vector<DotLanes> row(m), rhsLanes(m);
+				double* __restrict fs  = lastF.data();
+				double* __restrict gs  = lastG.data();
+				double* __restrict dFs = dF[slot].data();
+				double* __restrict dGs = dG[slot].data();
+				const double* __restrict gk = g.data();
+				const double* __restrict xk = x.data();
+				for (Eigen::Index begin = 0; begin < n; begin += block) {
+					const Eigen::Index end = std::min(n, begin + block);
+					newColumns(gk + begin, xk + begin, fs + begin, gs + begin, dFs + begin, dGs + begin, end - begin);
+					for (size_t j = 0; j < m; ++j) {
+						row[j].add(dFs, dF[j].data(), begin, end);
+						rhsLanes[j].add(dF[j].data(), fs, begin, end);
+					}
+				}
+				for (size_t j = 0; j < m; ++j) gram(slot, j) = gram(j, slot) = row[j].sum();
+				Eigen::VectorXd rhs(m);
+				for (size_t j = 0; j < m; ++j) rhs[Eigen::Index(j)] = rhsLanes[j].sum();
+				Eigen::MatrixXd G = gram.topLeftCorner(Eigen::Index(m), Eigen::Index(m));
 				G.diagonal().array() += 1e-14 * G.diagonal().maxCoeff() + 1e-300; // round-off level: keeps it definite
 				const Eigen::VectorXd gamma = G.ldlt().solve(rhs);
-				if (!gamma.allFinite()) return;
-				for (Eigen::Index j = 0; j < m; ++j) {
-					out -= gamma[j] * dG[j];
-					velocitiesOut -= gamma[j] * dV[j];
+				if (!gamma.allFinite()) {
+					out = g;
+					return;
 				}
+				// the other pass: out = g - Σ γ_j ΔG_j, the terms subtracted in j's order
+				double* __restrict o = out.data();
+				for (Eigen::Index begin = 0; begin < n; begin += block) {
+					const Eigen::Index end = std::min(n, begin + block);
+					for (Eigen::Index k = begin; k < end; ++k) o[k] = gk[k];
+					for (size_t j = 0; j < m; ++j) {
+						const double              c = gamma[Eigen::Index(j)];
+						const double* __restrict d = dG[j].data();
+						for (Eigen::Index k = begin; k < end; ++k) o[k] -= c * d[k];
+					}
+				}
+				for (size_t j = 0; j < m; ++j) velocitiesOut -= gamma[Eigen::Index(j)] * dV[j];
 			}
 			void restart()
 			{
@@ -270,10 +313,23 @@ namespace solver {
 			}
 
 		private:
+			// f = g - x, ΔF = f - f⁻, ΔG = g - g⁻, and f, g kept as the last ones (restrict: so that it vectorises)
+			static void newColumns(const double* __restrict g, const double* __restrict x, double* __restrict lastF, double* __restrict lastG,
+			                       double* __restrict dF, double* __restrict dG, Eigen::Index n)
+			{
+				for (Eigen::Index k = 0; k < n; ++k) {
+					const double f = g[k] - x[k];
+					dF[k]          = f - lastF[k];
+					lastF[k]       = f;
+					dG[k]          = g[k] - lastG[k];
+					lastG[k]       = g[k];
+				}
+			}
+			static constexpr Eigen::Index block = 256; // doubles: 2 KB of each of the m + 6 vectors a pass reads, within a 32 KB L1
 			size_t                       depth, count = 0, oldest = 0;
 			Eigen::MatrixXd              gram;
 			std::vector<Eigen::VectorXd> dF, dG, dV;
-			Eigen::VectorXd              f, lastF, lastG, lastV;
+			Eigen::VectorXd              lastF, lastG, lastV;
 			bool                         hasLast = false;
 		};
 

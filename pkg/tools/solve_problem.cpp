@@ -9,7 +9,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -39,6 +41,26 @@ namespace {
 			                            + std::to_string(std::numeric_limits<T>::max()) + "]");
 		throw std::invalid_argument(key + "=" + value + ": not a number");
 	}
+}
+
+// FNV-1a over the bits of the solution (impulses, then velocities): equal exactly when a solver variant reproduces it
+// to the last bit
+static std::uint64_t fingerprint(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points)
+{
+	std::uint64_t hash = 1469598103934665603ull;
+	auto          add  = [&](double x) {
+                std::uint64_t bits;
+                std::memcpy(&bits, &x, sizeof bits);
+                for (int k = 0; k < 8; ++k) hash = (hash ^ ((bits >> (8 * k)) & 0xff)) * 1099511628211ull;
+	};
+	for (const Point& p : points)
+		for (int k = 0; k < 3; ++k) add(p.r[k]);
+	for (const BodyDofs& b : bodies)
+		for (int k = 0; k < 3; ++k) {
+			add(b.v[k]);
+			add(b.w[k]);
+		}
+	return hash;
 }
 
 int main(int argc, char** argv)
@@ -72,19 +94,21 @@ int main(int argc, char** argv)
 			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
 			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, repeat)");
 		}
-		Report rep;
-		double seconds = 0;
+		Report                rep;
+		double                seconds = 0;
+		std::vector<BodyDofs> bodies;
+		std::vector<Point>    points;
 		for (int k = 0; k < repeat; ++k) {
-			std::vector<BodyDofs> bodies = problem.bodies;
-			std::vector<Point>    points = problem.points;
-			const auto            t0     = std::chrono::steady_clock::now();
-			rep                          = solve(bodies, points, settings);
+			bodies        = problem.bodies;
+			points        = problem.points;
+			const auto t0 = std::chrono::steady_clock::now();
+			rep           = solve(bodies, points, settings);
 			seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 		}
 		seconds /= repeat;
-		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f}\n",
+		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f, \"solution\": \"%016llx\"}\n",
 		            problem.step, problem.points.size(), problem.bodies.size(), rep.sweeps, rep.converged ? "true" : "false", rep.residual, seconds,
-		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0.);
+		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0., static_cast<unsigned long long>(fingerprint(bodies, points)));
 	} catch (const std::exception& e) {
 		std::fprintf(stderr, "bcm_solve_problem: %s\n", e.what());
 		return 1;
