@@ -2,7 +2,7 @@
 // convergence, time, ns per point update.  For developing and timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
 //                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V]
-//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [repeat=N]
+//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [history=0|1] [repeat=N]
 // Settings not given are the step's own.
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
@@ -66,7 +66,7 @@ static std::uint64_t fingerprint(const std::vector<BodyDofs>& bodies, const std:
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [history=0|1] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -91,8 +91,9 @@ int main(int argc, char** argv)
 			else if (key == "order" && orders.count(value)) settings.order = orders.at(value);
 			else if (key == "relaxation") settings.relaxation = numberOf<double>(key, value);
 			else if (key == "paired") settings.pairedUpdates = numberOf<int>(key, value) != 0;
+			else if (key == "history") settings.recordHistory = numberOf<int>(key, value) != 0;
 			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, history, repeat)");
 		}
 		Report                rep;
 		double                seconds = 0;
@@ -109,6 +110,13 @@ int main(int argc, char** argv)
 		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f, \"solution\": \"%016llx\"}\n",
 		            problem.step, problem.points.size(), problem.bodies.size(), rep.sweeps, rep.converged ? "true" : "false", rep.residual, seconds,
 		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0., static_cast<unsigned long long>(fingerprint(bodies, points)));
+		if (settings.recordHistory) { // the measure after each sweep, and the laws' residual where it was tested (else -1)
+			std::printf("{\"history\": [");
+			for (size_t k = 0; k < rep.history.size(); ++k) std::printf("%s%.4g", k ? ", " : "", rep.history[k]);
+			std::printf("], \"law_history\": [");
+			for (size_t k = 0; k < rep.lawHistory.size(); ++k) std::printf("%s%.4g", k ? ", " : "", rep.lawHistory[k]);
+			std::printf("]}\n");
+		}
 	} catch (const std::exception& e) {
 		std::fprintf(stderr, "bcm_solve_problem: %s\n", e.what());
 		return 1;
