@@ -22,6 +22,7 @@ and η, with energy closure ≤ 1e-9).
 import argparse
 import collections
 import csv
+import math
 import os
 import sys
 import time
@@ -30,7 +31,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 import numpy as np  # noqa: E402
 
 from bcmpost import results, runner  # noqa: E402
-from bcmpost.quantities import collision_duration  # noqa: E402
+from bcmpost.quantities import collision_duration, failure_difference  # noqa: E402
 from bcmpost.figures import plt  # noqa: E402
 
 END_TIME = 6e-5  # every knob run is compared at this instant after contact (failures end at ~40 µs)
@@ -99,6 +100,9 @@ def summarise(runs):
         if ref is None:
             continue
         errors = {q: relative_error(q, r[q], ref[q], ref["W_k_minus"]) for q in QUANTITIES}
+        # D_w's error in interfaces: how many failed in one run and not in the other (runs before 2026-12-18 lack it)
+        if "failed_interfaces" in r and "failed_interfaces" in ref:
+            errors["interfaces"] = sum(len(d) for d in failure_difference(r, ref))
         groups.setdefault((case, knob, value), []).append((r, errors))
     for (case, knob, value), members in groups.items():
         row = {"case": case, "knob": knob, "value": value, "seeds": len(members),
@@ -108,6 +112,8 @@ def summarise(runs):
                "closure": max(r["energy_closure_error"] for r, _ in members)}
         for q in QUANTITIES:
             row["err_" + q] = float(np.mean([e[q] for _, e in members]))
+        differing = [e["interfaces"] for _, e in members if "interfaces" in e]
+        row["interfaces_differing"] = float(np.mean(differing)) if len(differing) == len(members) else float("nan")
         rows.append(row)
     return rows
 
@@ -184,9 +190,10 @@ def recommend(rows, out):
     lines = ["# Recommended numerical settings", "",
              "Cheapest measured setting (knobs varied one at a time from the defaults) whose mean error over seeds",
              "against the reference is <= 1 % on D_w and on eta in every case, with energy closure <= 1e-9;",
-             "total wall time over the cases. Errors on e_k2 and N_f are shown for information.", "",
-             "| knob | value | wall [s] (all cases) | worst D_w error | worst eta error | worst e_k2 error | worst N_f error | ok |",
-             "|---|---|---:|---:|---:|---:|---:|---|"]
+             "total wall time over the cases. Errors on e_k2 and N_f are shown for information, and D_w's error in",
+             "interfaces: how many failed in a run and not in its reference or the reverse (mean over seeds).", "",
+             "| knob | value | wall [s] (all cases) | worst D_w error | worst eta error | worst e_k2 error | worst N_f error | interfaces differing | ok |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---|"]
     cases = sorted({r["case"] for r in rows})
     settings = collections.OrderedDict()
     for r in rows:
@@ -196,12 +203,14 @@ def recommend(rows, out):
         if len(by_case) < len(cases):
             continue
         worst = {q: max(by_case[c]["err_" + q] for c in cases) for q in QUANTITIES}
+        worst["interfaces"] = max(by_case[c]["interfaces_differing"] for c in cases)
         ok = worst["D_w"] <= 0.01 and worst["eta"] <= 0.01 and max(by_case[c]["closure"] for c in cases) <= 1e-9
         table.append((sum(by_case[c]["wall_s"] for c in cases), knob, value, worst, ok))
     table.sort(key=lambda t: t[0])
     for wall, knob, value, worst, ok in table:
-        lines.append("| %s | %s | %.1f | %.2g | %.2g | %.2g | %.2g | %s |"
-                     % (knob, value, wall, worst["D_w"], worst["eta"], worst["e_k2"], worst["N_f"], "yes" if ok else ""))
+        lines.append("| %s | %s | %.1f | %.2g | %.2g | %.2g | %.2g | %s | %s |"
+                     % (knob, value, wall, worst["D_w"], worst["eta"], worst["e_k2"], worst["N_f"],
+                        "-" if math.isnan(worst["interfaces"]) else "%.3g" % worst["interfaces"], "yes" if ok else ""))
     best = next((t for t in table if t[4]), None)
     lines += ["", "Recommended: %s" % ("%s = %s (%.1f s for all cases)" % (best[1], best[2], best[0]) if best
                                         else "none of the measured settings is within 1 % in every case")]

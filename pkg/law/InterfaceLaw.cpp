@@ -1,4 +1,5 @@
 #include "InterfaceLaw.hpp"
+#include <algorithm>
 #include <cmath>
 
 namespace bcm {
@@ -32,6 +33,12 @@ namespace law {
 		if (w.Gn >= p.Gfn) return Failure::Normal;
 		if (w.Gt >= p.Gft) return Failure::Tangential;
 		return Failure::None;
+	}
+
+	double workFraction(const Work& w, const InterfaceParameters& p)
+	{
+		auto fraction = [](double work, double energy) { return energy > 0 ? work / energy : 1.0; };
+		return std::max(fraction(w.Gn, p.Gfn), fraction(w.Gt, p.Gft));
 	}
 
 	double storedEnergy(const std::vector<CohesivePoint>& points, const InterfaceParameters& p)

@@ -72,6 +72,11 @@ namespace law {
 	// pointWork, the same test decides the failure of one point.
 	Failure failureMode(const Work& w, const InterfaceParameters& p);
 
+	// How far along its failure an interface (or a point, from pointWork) is: max(G_n/G_fn, G_t/G_ft), >= 1 exactly
+	// when failureMode fails it (a zero fracture energy counts as 1: it fails at once).  An intact interface's largest
+	// value over an impact says how near it came to failing (BondedInterfacePhys.peakWork).
+	double workFraction(const Work& w, const InterfaceParameters& p);
+
 	// Energy stored at one point, s_α (C_n Δ_nα + C_t |Δ_tα|) [J], and in the whole interface (recoverable
 	// until failure).
 	inline double storedEnergy(const CohesivePoint& q, const InterfaceParameters& p) { return q.area * (p.Cn * q.opening + p.Ct * q.slip.norm()); }

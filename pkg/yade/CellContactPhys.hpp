@@ -55,6 +55,7 @@ public:
 		((std::vector<Vector2r>, slips, , Attr::readonly, "Tangential slip Δ_t of each point, in (tangent, normal×tangent) [m]."))
 		((Real, Gn, 0, Attr::readonly, "Normal work per unit area G_n = Σ s_α C_n Δ_nα / s [J/m²]."))
 		((Real, Gt, 0, Attr::readonly, "Tangential work per unit area G_t = Σ s_α C_t |Δ_tα| / s [J/m²]."))
+		((Real, peakWork, 0, Attr::readonly, "Largest fraction of its fracture energy the interface has reached, max over the steps so far of max(G_n/G_fn, G_t/G_ft) (per-point failure: of its points' own C_n Δ_n/G_fn, C_t |Δ_t|/G_ft); >= 1 once it failed. The reversible reading lets Δ return to 0, so Gn and Gt at the end do not show how near an intact interface came to failing: an intact one at 0.97 failed in a run whose solver error differed by a few percent (docs/speed_vs_error.md)."))
 		,
 		/* ctor */ createIndex();
 		,

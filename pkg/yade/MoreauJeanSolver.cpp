@@ -864,6 +864,7 @@ void MoreauJeanSolver::decideFailure(BondedInterfacePhys& phys, const CellContac
 	const bcm::law::Work w = bcm::law::interfaceWork(state, par);
 	phys.Gn                = w.Gn;
 	phys.Gt                = w.Gt;
+	phys.peakWork          = std::max(phys.peakWork, bcm::law::workFraction(w, par));
 	auto code              = [](bcm::law::Failure mode) { return mode == bcm::law::Failure::Normal ? 1 : 2; };
 	auto energyOf          = [&](bcm::law::Failure mode) { return mode == bcm::law::Failure::Normal ? phys.Gfn : phys.Gft; };
 	// what a fracture consumes: the energy stored (reversible), or all that was dissipated (plastic)
@@ -899,6 +900,7 @@ void MoreauJeanSolver::decideFailure(BondedInterfacePhys& phys, const CellContac
 	int  last = 0;
 	for (size_t k = 0; k < state.size(); ++k) {
 		if (phys.failedPoints[k]) continue;
+		phys.peakWork                = std::max(phys.peakWork, bcm::law::workFraction(bcm::law::pointWork(state[k], par), par));
 		const bcm::law::Failure mode = bcm::law::failureMode(bcm::law::pointWork(state[k], par), par);
 		if (mode == bcm::law::Failure::None) {
 			all = false;

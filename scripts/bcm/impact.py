@@ -29,6 +29,10 @@ GRAVITY = 9.81
 #: measures": 0.1 v keeps the outputs of 0.02 v within the impacts' path-to-path spread at 0.7 of the sweeps; 0.2 v does not at 10 m/s)
 VELOCITY_FLOOR = 0.1
 
+#: an intact interface whose peak work came within this fraction of its fracture energy is "marginal" (marginal_interfaces,
+#: D_w_marginal): the default impact's D_w differs from a tight reference's by one interface that peaked at 0.968
+MARGINAL = 0.05
+
 
 #: MoreauJeanSolver.convergence's values: NLGS stopped on its sweep's corrections, its impulses' change, the laws'
 #: natural residual, or the first of corrections and residual
@@ -270,6 +274,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     say = _Progress(progress)
     end = "time limit"
     steps = 0
+    first_iter = O.iter  # the scene's iteration counter during the impact's first step
     while steps < max_steps:
         O.step()
         steps += 1
@@ -332,6 +337,21 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "N_failed_points": solver.nFailedPoints,
         "N_f": fragments.count,
         "fragment_masses": fragments.masses(),
+        # which interfaces failed: [index into the particle's interfaces (the same for a given seed and cell count),
+        # step of the impact (1 = the first), mode (1 normal, 2 tangential)], so that two runs' damage can be compared
+        # interface by interface (bcmpost.quantities.failure_difference)
+        "failed_interfaces": [[k, I.phys.failureIter - first_iter + 1, I.phys.failureMode]
+                              for k, I in enumerate(particle.interactions()) if I.phys.failed],
+    })
+    # How robust D_w is: the intact interfaces that came within MARGINAL of failing (BondedInterfacePhys.peakWork).
+    # A few percent more work on them (another solver tolerance, a neighbour failing a step earlier) and they fail too.
+    intact = [(k, I.phys.peakWork, face.area) for k, (face, I) in enumerate(zip(particle.interfaces, particle.interactions()))
+              if not I.phys.failed]
+    marginal = [(k, peak, area) for k, peak, area in intact if peak >= 1 - MARGINAL]
+    out.update({
+        "peak_work_intact": max((peak for _, peak, _ in intact), default=0.0),
+        "marginal_interfaces": [[k, peak] for k, peak, _ in marginal],  # [index, peak work fraction]
+        "D_w_marginal": math.fsum(area for _, _, area in marginal) / particle.total_interface_area,
         "largest_fragment_fraction": fragments.largest_fraction(),
     })
     out.update(impact_quantities(W_k_minus, W_k_plus, out["W_f"], out["s_total"], out["s_failed"], s.Gfn))

@@ -87,3 +87,12 @@ def in_surface_convention(run, surface):
                                      run["Gfn"]))
     out["surface"] = surface
     return out
+
+
+def failure_difference(run, reference):
+    """The interfaces that failed in one of two runs of the same particle and not in the other, from their
+    "failed_interfaces": (indices failed only in `run`, indices failed only in `reference`), sorted. At the damage
+    of the default impact one interface is ~1–5 % of D_w: a D_w difference of a few percent is often one interface."""
+    mine = {k for k, _, _ in run["failed_interfaces"]}
+    theirs = {k for k, _, _ in reference["failed_interfaces"]}
+    return sorted(mine - theirs), sorted(theirs - mine)

@@ -169,6 +169,20 @@ TEST(InterfaceState, WorkFailureAndStoredEnergy)
 	EXPECT_EQ(failureMode(Work { 0, 0 }, InterfaceParameters { 1, 1, 0, 1 }), Failure::Normal); // G_f = 0 fails at once
 }
 
+TEST(InterfaceState, WorkFractionIsOneExactlyWhereTheInterfaceFails)
+{
+	const InterfaceParameters p { 2.0, 3.0, 1.0, 10.0 };
+	EXPECT_DOUBLE_EQ(workFraction(Work { 0.5, 2.0 }, p), 0.5);  // the normal mode is the nearer
+	EXPECT_DOUBLE_EQ(workFraction(Work { 0.5, 7.0 }, p), 0.7);  // the tangential one
+	EXPECT_DOUBLE_EQ(workFraction(Work { 0, 0 }, p), 0.0);
+	for (double gn : { 0.0, 0.5, 0.999, 1.0, 1.5 })
+		for (double gt : { 0.0, 9.99, 10.0, 12.0 }) {
+			const Work w { gn, gt };
+			EXPECT_EQ(workFraction(w, p) >= 1, failureMode(w, p) != Failure::None) << gn << " " << gt;
+		}
+	EXPECT_DOUBLE_EQ(workFraction(Work { 0, 0 }, InterfaceParameters { 1, 1, 0, 1 }), 1.0); // G_f = 0: failed at once
+}
+
 TEST(InterfaceState, PerPointFailureUsesThePointsOwnWork)
 {
 	// the interface's mean work is below G_f, the most-open point's own work is not: per-point failure

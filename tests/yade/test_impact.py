@@ -10,7 +10,7 @@ import unittest
 from yade import O
 
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
-from bcmpost.quantities import in_surface_convention, validity
+from bcmpost.quantities import failure_difference, in_surface_convention, validity
 from bcmpost.regression import inputs_of, load_reference, mismatches
 from test_bad_input import impact as impact_script
 
@@ -21,7 +21,8 @@ REQUIRED = ("W_k_minus", "W_k_plus", "W_f", "W_c", "W_stored", "W_friction", "W_
             "eta", "omega", "e_k2", "chi", "N_cells", "N_interfaces", "N_failed", "N_f", "fragment_masses",
             "largest_fragment_fraction", "dt", "steps", "sweeps_total", "simulated_time", "wall_time_s",
             "energy_closure_error", "end_criterion", "unconverged_steps", "ell_n", "ell_t", "cell_size",
-            "ell_over_cell_size", "validity_warning")
+            "ell_over_cell_size", "validity_warning", "failed_interfaces", "peak_work_intact", "marginal_interfaces",
+            "D_w_marginal")
 SMALL = dict(cells=12, window=2e-5)
 
 _cache = {}
@@ -151,6 +152,26 @@ class Outputs(unittest.TestCase):
         self.assertIn("outside the model's validity", out.stderr)
         self.assertIsNone(validity(0.0, 1e6, 1.0, 1.0, 1e-9, 10)["ell_over_cell_size"])  # no strength: l infinite
         self.assertTrue(validity(0.0, 1e6, 1.0, 1.0, 1e-9, 10)["validity_warning"])
+
+    def test_failed_interfaces_and_the_marginal_ones_are_listed(self):
+        r = small_impact(6.0, seed=1)
+        failed = r["failed_interfaces"]
+        self.assertEqual(len(failed), r["N_failed"])
+        self.assertEqual(len({k for k, _, _ in failed}), len(failed))
+        for k, step, mode in failed:
+            self.assertTrue(0 <= k < r["N_interfaces"] and 1 <= step <= r["steps"] and mode in (1, 2))
+        self.assertTrue(0 <= r["peak_work_intact"] < 1)
+        for k, peak in r["marginal_interfaces"]:
+            self.assertTrue(0.95 <= peak <= r["peak_work_intact"])
+            self.assertNotIn(k, [f[0] for f in failed])
+        self.assertEqual(r["D_w_marginal"] > 0, len(r["marginal_interfaces"]) > 0)
+        self.assertLessEqual(r["D_w"] + r["D_w_marginal"], 1.0)
+        # the same particle hit harder: the interfaces failed in one run only account for the difference in count
+        harder = small_impact(10.0, seed=1)
+        only_harder, only_softer = failure_difference(harder, r)
+        self.assertEqual(len(only_harder) - len(only_softer), harder["N_failed"] - r["N_failed"])
+        self.assertGreater(len(only_harder), 0)
+        self.assertEqual(failure_difference(r, r), ([], []))
 
     def test_damage_grows_with_the_impact_speed_from_zero(self):
         damage = [small_impact(v, seed=1)["D_w"] for v in (0.5, 4.0, 10.0)]

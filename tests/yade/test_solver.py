@@ -214,6 +214,26 @@ class TwoBondedCells(unittest.TestCase):
         self.assertEqual(budget["plastic"], 0.0)
         self.assertLess(budget["closure_error"], 1e-9)
 
+    def test_peak_work_remembers_an_opening_that_closed(self):
+        self.build()
+        widest = 0.0
+        for force, steps in ((1.5, 5), (-0.5, 50)):  # opened, then pulled back shut
+            self.pull((1, 0, 0), force * self.mat.Cn * self.s)
+            for _ in range(steps):
+                O.step()
+                widest = max(widest, max(self.I.phys.openings))
+        self.assertEqual(self.I.phys.Gn, 0.0)  # shut again: the final work says nothing of it
+        self.assertFalse(self.I.phys.failed)
+        # a uniform pull opens every point alike: G_n = C_n Δ_n at the widest opening, a fraction of G_fn
+        self.assertGreater(widest, 0.0)
+        self.assertAlmostEqual(self.I.phys.peakWork / (self.mat.Cn * widest / self.mat.Gfn), 1.0, delta=1e-12)
+        self.assertLess(self.I.phys.peakWork, 1.0)
+
+    def test_peak_work_reaches_one_when_the_interface_fails(self):
+        self.build()
+        self.run_to_failure((1, 0, 0), self.mat.Cn, self.mat.Gfn, lambda p: p.openings)
+        self.assertGreaterEqual(self.I.phys.peakWork, 1.0)
+
     def test_invalid_law_reading_is_rejected_by_name(self):
         with self.assertRaises(ValueError) as ctx:
             bcm.BondedCellMat(law="elastic")
