@@ -172,7 +172,53 @@ def report(runs, out):
         f.write("\n".join(lines) + "\n")
     recommend([r for r in rows if r["knob"] != "window"], out)
     window_report([r for r in rows if r["knob"] == "window"], out)
+    interfaces_report(runs, out)
     dt_report(runs, out)
+
+
+def interfaces_report(runs, out):
+    """D_w's error interface by interface: per case and seed, the reference's damage and its marginal intact interfaces,
+    then every setting's interfaces failed only there or only in the reference, each with its peak work fraction in
+    the run where it stayed intact (when that run lists it as marginal, i.e. >= 0.95)."""
+    lines = ["# D_w interface by interface (against the tight reference, at the same instant)", "",
+             "An interface fails or does not: at this damage one interface is ~1-5 % of D_w. `only here` / `only in the "
+             "reference`: how many interfaces failed in one run and not in the other, then those that came within 5 % of "
+             "failing where they stayed intact, as index (peak work fraction max(G_n/G_fn, G_t/G_ft) there), and how many "
+             "peaked below that.", "",
+             "| case | seed | reference D_w | its marginal intact interfaces (index: peak) | setting | D_w | only here | only in the reference |",
+             "|---|---:|---:|---|---|---:|---|---|"]
+
+    def peaks(run):
+        return {k: peak for k, peak in run.get("marginal_interfaces", [])}
+
+    def described(indices, intact_in, shown=6):
+        """The marginal ones first (they explain the difference), the others counted"""
+        p = peaks(intact_in)
+        marginal = sorted((k for k in indices if k in p), key=lambda k: -p[k])
+        text = ["%d (%.3f)" % (k, p[k]) for k in marginal[:shown]]
+        others = len(indices) - len(text)
+        if others:
+            text.append("%d %sbelow 0.95" % (others, "more " if len(marginal) > shown else ""))
+        return "%d: %s" % (len(indices), ", ".join(text)) if indices else "-"
+
+    for (case, seed, knob, value), ref in sorted(runs.items()):
+        if knob != "reference" or "failed_interfaces" not in ref:
+            continue
+        marginal = ", ".join("%d: %.3f" % (k, peak) for k, peak in ref["marginal_interfaces"]) or "-"
+        first = True
+        for (c, sd, kn, val), r in sorted(runs.items()):
+            if (c, sd) != (case, seed) or kn in ("reference", "window", "dt") or "failed_interfaces" not in r:
+                continue
+            here, there = failure_difference(r, ref)
+            if not here and not there and kn != "default":
+                continue
+            lines.append("| %s | %s | %s | %s | %s %s | %.4f | %s | %s |"
+                         % (case if first else "", seed if first else "", "%.4f" % ref["D_w"] if first else "",
+                            marginal if first else "", kn, val, r["D_w"], described(here, ref), described(there, r)))
+            first = False
+    lines += ["", "Settings not listed fail exactly the reference's interfaces."]
+    with open(os.path.join(out, "interfaces.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
 
 
 def window_report(rows, out):
