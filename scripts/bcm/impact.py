@@ -351,7 +351,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     out.update({
         "peak_work_intact": max((peak for _, peak, _ in intact), default=0.0),
         "marginal_interfaces": [[k, peak] for k, peak, _ in marginal],  # [index, peak work fraction]
-        "D_w_marginal": math.fsum(area for _, _, area in marginal) / particle.total_interface_area,
+        "D_w_marginal": (math.fsum(area for _, _, area in marginal) / particle.total_interface_area
+                         if particle.total_interface_area > 0 else None),  # as D_w: no interfaces, no damage ratio
         "largest_fragment_fraction": fragments.largest_fraction(),
     })
     out.update(impact_quantities(W_k_minus, W_k_plus, out["W_f"], out["s_total"], out["s_failed"], s.Gfn))

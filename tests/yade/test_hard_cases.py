@@ -68,6 +68,8 @@ class Degenerate(unittest.TestCase, Sane):
         one = impact(cells=1, velocity=5.0, end_time=20 * DT)
         self.assertSane(one, 5.0)
         self.assertEqual((one["N_interfaces"], one["N_f"], one["D_w"], one["omega"]), (0, 1, None, None))
+        self.assertEqual((one["failed_interfaces"], one["marginal_interfaces"], one["peak_work_intact"], one["D_w_marginal"]),
+                         ([], [], 0.0, None))
         self.assertLess(one["W_k_plus"], 0.5 * one["W_k_minus"])  # e = 0: the landing dissipates
         two = impact(cells=2, velocity=5.0, end_time=20 * DT)
         self.assertSane(two, 5.0)
