@@ -118,7 +118,17 @@ class Outputs(unittest.TestCase):
                 self.assertEqual(p.returncode, 0, p.stderr)
             one, two = (json.loads(p.stdout) for p in replays)
             self.assertGreater(one["sweeps"], 0)
-            self.assertEqual((one["sweeps"], one["residual"]), (two["sweeps"], two["residual"]))
+            self.assertEqual((one["sweeps"], one["residual"], one["solution"]), (two["sweeps"], two["residual"], two["solution"]))
+            # the fingerprint tells solutions apart; history=1 adds the measure after each sweep
+            other = json.loads(subprocess.run([tool, step, "tolerance=1e-2"], capture_output=True, text=True).stdout)
+            self.assertTrue(other["sweeps"] < one["sweeps"] and other["solution"] != one["solution"])
+            lines = subprocess.run([tool, step, "history=1"], capture_output=True, text=True).stdout.splitlines()
+            history = json.loads(lines[1])
+            self.assertEqual(len(history["history"]), one["sweeps"])
+            self.assertEqual(len(history["law_history"]), one["sweeps"])
+            # the step stopped on the last sweep's measure or on its laws' residual, whichever is the residual reported
+            last = (history["history"][-1], history["law_history"][-1])
+            self.assertTrue(any(abs(x - one["residual"]) <= 1e-3 * one["residual"] for x in last), (last, one["residual"]))
             bad = subprocess.run([tool, step, "maxSweeps=12x"], capture_output=True, text=True)
             self.assertEqual(bad.returncode, 1)
             self.assertIn("maxSweeps=12x: not an integer", bad.stderr)
