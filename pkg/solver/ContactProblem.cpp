@@ -5,7 +5,7 @@
 namespace bcm {
 namespace solver {
 
-	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p)
+	bool computeDelassus(const std::vector<BodyDofs>& bodies, Point& p)
 	{
 		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];
 		const Mat3      Ra = skew(p.ra), Rb = skew(p.rb);
@@ -14,8 +14,12 @@ namespace solver {
 		world -= Ra * A.invInertia * Ra + Rb * B.invInertia * Rb;
 		p.W    = p.frame.transpose() * world * p.frame;
 		p.W    = 0.5 * (p.W + p.W.transpose());
+		if (p.law == Law::Cohesive) { // W nonsingular with W_nn > 0 exactly when its Schur complement is
+			p.cohesive = law::CohesiveOperator(p.W);
+			return p.W(0, 0) > 0 && p.cohesive.schur.inverse.allFinite() && p.cohesive.tangential.inverse.allFinite();
+		}
 		p.Winv = p.W.inverse();
-		if (p.law == Law::Cohesive) p.cohesive = law::CohesiveOperator(p.W);
+		return p.W(0, 0) > 0 && p.Winv.allFinite();
 	}
 
 	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points)

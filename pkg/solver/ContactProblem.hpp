@@ -35,7 +35,7 @@ namespace solver {
 		int  a, b;          // body indices (into the BodyDofs array); the impulse acts on b, its opposite on a
 		Vec3 ra, rb;        // lever arms: point on a minus a's centre, point on b minus b's centre (world)
 		Mat3 frame;         // columns: normal (from a to b), tangent 1, tangent 2
-		Mat3 W, Winv;       // Delassus block in the local frame and its inverse
+		Mat3 W, Winv;       // Delassus block in the local frame and its inverse (Law::SignoriniCoulomb only)
 		law::CohesiveOperator cohesive; // W factorised for the cohesive local solve (Law::Cohesive only)
 		law::CohesiveHints hints;   // what its last local solve found: the next sweep's start (Law::Cohesive only)
 		Vec3 shift;         // law shift added to the local velocity (gap/h, Δ/h, restitution)
@@ -70,9 +70,10 @@ namespace solver {
 		return p.frame.transpose() * rel;
 	}
 
-	// Delassus block W = Rᵀ[Σ M⁻¹ + rotational terms]R for the point (fills W, Winv and, for a
-	// cohesive point, its factorised form: set p.law first).
-	void computeDelassus(const std::vector<BodyDofs>& bodies, Point& p);
+	// Delassus block W = Rᵀ[Σ M⁻¹ + rotational terms]R for the point (fills W, and what the point's local solve reads:
+	// a cohesive point's factorised form, a Signorini–Coulomb point's Winv; set p.law first).  False if W is singular:
+	// no free degree of freedom acts on the point along some direction.
+	bool computeDelassus(const std::vector<BodyDofs>& bodies, Point& p);
 
 	// Adds the world impulse of local impulse `dr` at point p to the bodies' velocities.
 	[[gnu::always_inline]] inline void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr)

@@ -344,6 +344,25 @@ namespace {
 		return refused;
 	}
 
+	// The points' indices by increasing height, ties by index: what a stable sort by height gives, from `order` as a
+	// start when it holds as many points (the last step's order: nearly sorted, an insertion sort is then a pass over
+	// it, where a full sort cost ~0.1 ms per step), else, or when the start is far off, by a full sort.  The result is
+	// the one order of that total order, whatever the start.
+	void sortByHeight(const std::vector<Real>& height, std::vector<size_t>& order)
+	{
+		auto below = [&](size_t x, size_t y) { return height[x] < height[y] || (height[x] == height[y] && x < y); };
+		const size_t n = height.size();
+		if (order.size() == n) {
+			size_t moves = 0;
+			for (size_t i = 1; i < n && moves <= 8 * n; ++i)
+				for (size_t j = i; j > 0 && below(order[j], order[j - 1]); --j, ++moves) std::swap(order[j], order[j - 1]);
+			if (moves <= 8 * n) return;
+		}
+		order.resize(n);
+		std::iota(order.begin(), order.end(), 0);
+		std::sort(order.begin(), order.end(), below);
+	}
+
 	// The stored impulses of the points with these keys, in their order; empty if one of them has none.
 	std::vector<Vector3r> impulsesFor(const CellContactPhys& phys, const std::vector<int>& keys)
 	{
@@ -556,8 +575,7 @@ void MoreauJeanSolver::action()
 				// a failed point of a still intact interface (per-point failure) is a contact like any other
 				const bool cohesive = bonded && !bonded->failedPoints[k];
 				p.law               = cohesive ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
-				bcm::solver::computeDelassus(dofs, p);
-				if (!(p.W(0, 0) > 0) || !p.Winv.allFinite()) continue; // no free DOF can act on this point
+				if (!bcm::solver::computeDelassus(dofs, p)) continue; // no free DOF can act on this point
 				const Vec3 uf = bcm::solver::localVelocity(dofs, p);
 				// velocity before the free step, with the same lever arms
 				const Vec3 um = frame.transpose() * (startVelocity(sb, p.rb) - startVelocity(sa, p.ra));
@@ -649,9 +667,8 @@ void MoreauJeanSolver::action()
 			// in the first sweeps instead of one cell per sweep
 			std::vector<Real> height(points.size());
 			for (size_t k = 0; k < points.size(); ++k) height[k] = (centreOf(points[k].a) + points[k].ra).dot(up);
-			set.baseOrder.resize(points.size());
-			std::iota(set.baseOrder.begin(), set.baseOrder.end(), 0);
-			std::stable_sort(set.baseOrder.begin(), set.baseOrder.end(), [&](size_t x, size_t y) { return height[x] < height[y]; });
+			sortByHeight(height, lastSweepOrder);
+			set.baseOrder = lastSweepOrder;
 		}
 		const auto          t0 = std::chrono::steady_clock::now();
 		bcm::solver::Report rep, fallback;

@@ -69,6 +69,8 @@ private:
 		long next;
 	};
 	std::map<std::vector<int>, Retry> refusedFragments;
+	// the last step's sweep order: the next step's points, mostly the same at nearly the same heights, start from it
+	std::vector<size_t> lastSweepOrder;
 
 public:
 	// clang-format off
