@@ -133,8 +133,11 @@ for config, r in results.items():
     print("  cost per point       %.0f ns per point %s (solver proper %.2f s)"
           % (1e9 * r["time_solve_proper_s"] / max(r["point_updates_total"], 1), "evaluation" if solver == "newton" else "update",
              r["time_solve_proper_s"]))
-    for name, key in (("building", "time_build_s"), ("detection", "time_detection_s"), ("solver", "time_solver_s"), ("python", "time_python_s")):
-        print("  %-20s %6.2f s  %5.1f %%   %.3f ms/step" % (name, r[key], 100 * r[key] / wall, 1e3 * r[key] / steps))
+    rest = r["time_solver_s"] - r["time_solve_proper_s"] - r["time_setup_s"] - r["time_laws_s"]
+    for name, seconds in (("building", r["time_build_s"]), ("detection", r["time_detection_s"]), ("solver", r["time_solver_s"]),
+                          ("  posing the points", r["time_setup_s"]), ("  NLGS / Newton", r["time_solve_proper_s"]),
+                          ("  laws, energies", r["time_laws_s"]), ("  the rest", rest), ("python", r["time_python_s"])):
+        print("  %-20s %6.2f s  %5.1f %%   %.3f ms/step" % (name, seconds, 100 * seconds / wall, 1e3 * seconds / steps))
     print("  results              D_w = %.4f, eta = %.4f, N_f = %d, e_k2 = %.4f, closure %.1e (identical over repeats: %s)"
           % (r["D_w"], r["eta"], r["N_f"], r["e_k2"], r["energy_closure_error"], r["identical"]))
 a = first

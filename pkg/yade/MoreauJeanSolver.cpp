@@ -515,6 +515,7 @@ void MoreauJeanSolver::action()
 		};
 
 		// ---------------------------------------------------------------- contact points
+		const auto setupStart = std::chrono::steady_clock::now();
 		// The container's order depends on the (parallel) collider: sort, so that results are reproducible bit for bit.
 		std::vector<shared_ptr<Interaction>> interactions;
 		for (const auto& I : *scene->interactions)
@@ -671,6 +672,7 @@ void MoreauJeanSolver::action()
 			set.baseOrder = lastSweepOrder;
 		}
 		const auto          t0 = std::chrono::steady_clock::now();
+		setupTime += std::chrono::duration<double>(t0 - setupStart).count();
 		bcm::solver::Report rep, fallback;
 		bool                fellBack = false;
 		if (solver == "newton") {
@@ -737,6 +739,7 @@ void MoreauJeanSolver::action()
 	if (!converged) ++unconvergedSteps;
 
 	// ---------------------------------------------------------------- laws' state, energy split
+	const auto lawStart = std::chrono::steady_clock::now();
 	nStuck = nAtThreshold = nClosed = nOpen = 0;
 	for (const InnerInterface& i : inner)
 		for (size_t k = 0; k < i.geom->points1.size(); ++k) {
@@ -796,6 +799,8 @@ void MoreauJeanSolver::action()
 			if (nFailed + nFailedPoints != before) lastFailureIter[g.id1] = lastFailureIter[g.id2] = int(scene->iter);
 		}
 	}
+
+	lawTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - lawStart).count();
 
 	// ---------------------------------------------------------------- prescribed motions
 	// Σ r·(u_free + u⁺)/2 is the kinetic-energy change the impulses cause, plus the work they do on

@@ -387,6 +387,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "time_detection_s": engine_s[1] + engine_s[2],
         "time_solver_s": engine_s[3],
         "time_solve_proper_s": solver.solveTime,
+        "time_setup_s": solver.setupTime,
+        "time_laws_s": solver.lawTime,
         "time_python_s": wall - build_time - sum(engine_s),
     })
     if history_every:
@@ -404,4 +406,5 @@ def _record(history, t, failed):
 
 
 #: keys of run()'s result that vary between identical runs (measured times)
-TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_solve_proper_s", "time_python_s")
+TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_solve_proper_s", "time_setup_s",
+               "time_laws_s", "time_python_s")

@@ -22,7 +22,7 @@ REQUIRED = ("W_k_minus", "W_k_plus", "W_f", "W_c", "W_stored", "W_friction", "W_
             "largest_fragment_fraction", "dt", "steps", "sweeps_total", "simulated_time", "wall_time_s",
             "energy_closure_error", "end_criterion", "unconverged_steps", "ell_n", "ell_t", "cell_size",
             "ell_over_cell_size", "validity_warning", "failed_interfaces", "peak_work_intact", "marginal_interfaces",
-            "D_w_marginal")
+            "D_w_marginal") + TIMING_KEYS
 SMALL = dict(cells=12, window=2e-5)
 
 _cache = {}
@@ -53,6 +53,10 @@ class Outputs(unittest.TestCase):
         self.assertEqual(len(r["fragment_masses"]), r["N_f"])
         self.assertEqual(r["dt"], collision_duration(1e-3, 2500, 70e9))
         self.assertAlmostEqual(r["simulated_time"], r["steps"] * r["dt"], delta=1e-15)
+        # the solver's phases are parts of its time
+        parts = [r[k] for k in ("time_solve_proper_s", "time_setup_s", "time_laws_s")]
+        self.assertTrue(all(t > 0 for t in parts), parts)
+        self.assertLessEqual(sum(parts), r["time_solver_s"])
 
     def test_the_plastic_reading_dissipates_instead_of_storing_and_closes_the_budget(self):
         r = run(ImpactSettings(velocity=10.0, seed=2, law="plastic", **SMALL), progress=None)
