@@ -249,7 +249,8 @@ def recommend(rows, out):
         if len(by_case) < len(cases):
             continue
         worst = {q: max(by_case[c]["err_" + q] for c in cases) for q in QUANTITIES}
-        worst["interfaces"] = max(by_case[c]["interfaces_differing"] for c in cases)
+        differing = [by_case[c]["interfaces_differing"] for c in cases]  # NaN where a case's runs lack the lists
+        worst["interfaces"] = float("nan") if any(math.isnan(d) for d in differing) else max(differing)
         ok = worst["D_w"] <= 0.01 and worst["eta"] <= 0.01 and max(by_case[c]["closure"] for c in cases) <= 1e-9
         table.append((sum(by_case[c]["wall_s"] for c in cases), knob, value, worst, ok))
     table.sort(key=lambda t: t[0])

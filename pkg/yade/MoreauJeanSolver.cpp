@@ -922,8 +922,9 @@ void MoreauJeanSolver::decideFailure(BondedInterfacePhys& phys, const CellContac
 	int  last = 0;
 	for (size_t k = 0; k < state.size(); ++k) {
 		if (phys.failedPoints[k]) continue;
-		phys.peakWork                = std::max(phys.peakWork, bcm::law::workFraction(bcm::law::pointWork(state[k], par), par));
-		const bcm::law::Failure mode = bcm::law::failureMode(bcm::law::pointWork(state[k], par), par);
+		const bcm::law::Work    work = bcm::law::pointWork(state[k], par);
+		phys.peakWork                = std::max(phys.peakWork, bcm::law::workFraction(work, par));
+		const bcm::law::Failure mode = bcm::law::failureMode(work, par);
 		if (mode == bcm::law::Failure::None) {
 			all = false;
 			continue;

@@ -310,6 +310,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     fragments.update()
     budget = scene.energy_budget(initial)
     W_k_plus = scene.kinetic_energy()
+    interactions = particle.interactions()  # the interfaces' interactions, in the particle's order
     out = {k: getattr(s, k) for k in (f.name for f in dataclasses.fields(s))}
     out.update({
         "N_cells": particle.n_cells,
@@ -341,11 +342,11 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         # step of the impact (1 = the first), mode (1 normal, 2 tangential)], so that two runs' damage can be compared
         # interface by interface (bcmpost.quantities.failure_difference)
         "failed_interfaces": [[k, I.phys.failureIter - first_iter + 1, I.phys.failureMode]
-                              for k, I in enumerate(particle.interactions()) if I.phys.failed],
+                              for k, I in enumerate(interactions) if I.phys.failed],
     })
     # How robust D_w is: the intact interfaces that came within MARGINAL of failing (BondedInterfacePhys.peakWork).
     # A few percent more work on them (another solver tolerance, a neighbour failing a step earlier) and they fail too.
-    intact = [(k, I.phys.peakWork, face.area) for k, (face, I) in enumerate(zip(particle.interfaces, particle.interactions()))
+    intact = [(k, I.phys.peakWork, face.area) for k, (face, I) in enumerate(zip(particle.interfaces, interactions))
               if not I.phys.failed]
     marginal = [(k, peak, area) for k, peak, area in intact if peak >= 1 - MARGINAL]
     out.update({
