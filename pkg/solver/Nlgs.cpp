@@ -104,12 +104,33 @@ namespace solver {
 					}
 				}
 			}
-			std::pair<double, double> sweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings, long& updates)
+			// Points beyond the last-level cache (Settings::prefetchAbove) are requested `ahead` slots before they are
+			// updated, each of their cache lines: the hardware's stream prefetch does not keep up with two streams of
+			// 640-byte points (0.80–0.85 of the time per update at 1,000 cells; within the cache the requests only cost
+			// instructions, 1.04–1.05 of the time at 100 and 300 cells: docs/benchmarks.md).
+			static constexpr size_t ahead = 4;
+			static void request(const Point& p)
 			{
-				for (const auto& [i, j] : slots) {
+				const char* bytes = reinterpret_cast<const char*>(&p);
+				for (size_t line = 0; line < sizeof(Point); line += 64) __builtin_prefetch(bytes + line);
+			}
+			template <bool Prefetch> void updateAll(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings)
+			{
+				for (size_t s = 0; s < slots.size(); ++s) {
+					if (Prefetch && s + ahead < slots.size()) {
+						const auto [x, y] = slots[s + ahead];
+						request(points[order[x]]);
+						if (y != single) request(points[order[y]]);
+					}
+					const auto [i, j] = slots[s];
 					if (j == single) terms[i] = updatePoint(bodies, points[order[i]], settings, sizes[i]);
 					else updatePair(bodies, points[order[i]], points[order[j]], settings, terms[i], terms[j], sizes[i], sizes[j]);
 				}
+			}
+			std::pair<double, double> sweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings, long& updates)
+			{
+				if (settings.prefetchAbove >= 0 && points.size() > size_t(settings.prefetchAbove)) updateAll<true>(bodies, points, order, settings);
+				else updateAll<false>(bodies, points, order, settings);
 				double change = 0, size = 0;
 				for (size_t k = 0; k < terms.size(); ++k) {
 					change += terms[k];

@@ -41,6 +41,9 @@ namespace solver {
 		// Forward sweeps without domains or compression passes: consecutive interfaces that share no moving body have
 		// their points updated in pairs (the same updates, commuted where independent: the same bits), 0.9 of the time.
 		bool       pairedUpdates = true;
+		// Paired sweeps over more points than this (< 0: never) request each point's memory a few pairs before its update:
+		// the same bits.  10,000 points are 6.4 MB, past what the caches of the measured machine hold with the rest.
+		long       prefetchAbove = 10000;
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
 		// Anderson's memory is dropped when a sweep's measure exceeds the last sweep's by more than this factor (>= 1).
 		// Combined iterates are not monotone: with 1 every rise of a fraction of a percent restarted it, and a step could

@@ -2,7 +2,7 @@
 // convergence, time, ns per point update.  For developing and timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
 //                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V]
-//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [history=0|1] [repeat=N]
+//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [history=0|1] [repeat=N]
 // Settings not given are the step's own.
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
@@ -66,7 +66,7 @@ static std::uint64_t fingerprint(const std::vector<BodyDofs>& bodies, const std:
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [history=0|1] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [history=0|1] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -91,9 +91,10 @@ int main(int argc, char** argv)
 			else if (key == "order" && orders.count(value)) settings.order = orders.at(value);
 			else if (key == "relaxation") settings.relaxation = numberOf<double>(key, value);
 			else if (key == "paired") settings.pairedUpdates = numberOf<int>(key, value) != 0;
+			else if (key == "prefetchAbove") settings.prefetchAbove = numberOf<long>(key, value);
 			else if (key == "history") settings.recordHistory = numberOf<int>(key, value) != 0;
 			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, history, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, history, repeat)");
 		}
 		Report                rep;
 		double                seconds = 0;

@@ -496,7 +496,7 @@ TEST(Solvers, DomainsGiveBitIdenticalResultsOnOneAndTwoThreads)
 // caller's order.
 // Points of consecutive interfaces that share no moving body are updated in pairs: the same updates, commuted where they
 // are independent, so the same iterate to the last bit, in the stored order or a jumbled one, with the points copied
-// into sweep order or not.
+// into sweep order or not, with their memory requested ahead or not.
 TEST(Solvers, PairedUpdatesGiveTheSameBitsAsOneAtATime)
 {
 	const Scene base = clusterOnGround(1.0, 0.05, true);
@@ -524,6 +524,13 @@ TEST(Solvers, PairedUpdatesGiveTheSameBitsAsOneAtATime)
 			EXPECT_EQ(r.residual, r0.residual);
 			for (size_t k = 0; k < two.points.size(); ++k) EXPECT_EQ(two.points[k].r, one.points[k].r) << "point " << k;
 			for (size_t k = 0; k < two.bodies.size(); ++k) EXPECT_EQ(two.bodies[k].v, one.bodies[k].v) << "body " << k;
+			// the points' memory requested ahead (as for scenes beyond the caches): nothing else changes
+			set.prefetchAbove   = 0;
+			Scene        three  = base;
+			const Report r3     = solve(three.bodies, three.points, set);
+			EXPECT_EQ(r3.sweeps, r0.sweeps);
+			EXPECT_EQ(r3.residual, r0.residual);
+			for (size_t k = 0; k < three.points.size(); ++k) EXPECT_EQ(three.points[k].r, one.points[k].r) << "point " << k;
 		}
 }
 
