@@ -147,6 +147,7 @@ add_library(yade_bcm SHARED
   pkg/yade/CellContactGeom.cpp
   pkg/yade/CellContactPhys.cpp
   pkg/yade/CellFunctors.cpp
+  pkg/yade/FlightTimeStepper.cpp
   pkg/yade/MoreauJeanSolver.cpp
   pkg/yade/RigidFragments.cpp
 )

@@ -90,6 +90,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.domains", domains, Range { 1, 1024, false, false }, "number of domains of the forward sweeps");
 	bcm::requireInRange("MoreauJeanSolver.threads", threads, Range { 0, 1024, false, false }, "threads solving the domains (0: OpenMP's setting, yade -jN)");
 	bcm::requireInRange("MoreauJeanSolver.rigidWakeSpeed", rigidWakeSpeed, Range::nonNegative(), "approach speed that frees a rigid fragment [m/s]");
+	bcm::requireInRange("MoreauJeanSolver.collisionStep", collisionStep, Range::nonNegative(), "longest step of a collision [s] (0: never shortened)");
 	bcm::requireInRange("MoreauJeanSolver.rigidAfter", rigidAfter, Range { 0, 1e9, false, false }, "steps without failure before a fragment moves as one rigid body (0: never)");
 	if (convergence != "velocity" && convergence != "impulse" && convergence != "residual" && convergence != "velocityOrResidual")
 		throw std::invalid_argument("MoreauJeanSolver.convergence = '" + convergence
@@ -615,6 +616,15 @@ void MoreauJeanSolver::action()
 			groups.push_back(std::move(grp));
 		}
 
+		// a step longer than a collision may last (FlightTimeStepper) in which a contact can close: taken again as one
+		if (collisionStep > 0 && h > collisionStep
+		    && std::any_of(points.begin(), points.end(), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; })) {
+			++shortenedSteps;
+			scene->dt = collisionStep;
+			action();
+			return;
+		}
+
 		// ---------------------------------------------------------------- NLGS
 		bcm::solver::Settings set;
 		set.tolerance  = tolerance;
@@ -874,6 +884,8 @@ void MoreauJeanSolver::action()
 		}
 	}
 	if (scene->trackEnergy) addEnergies(E);
+	touching       = nClosed + nOpen > 0 || nFailedLastStep > 0;
+	if (collisionStep > 0 && h > collisionStep) ++longSteps;
 	if (nFailedLastStep > 0 || fragmentOf.size() != nb) updateFragments();
 	chooseRigidFragments();
 }

@@ -13,7 +13,7 @@ if not hasattr(_wrapper, "BondedCellMat"):
 
 __version__ = "0.1.0"
 
-from yade.wrapper import BondedCellMat, BondedInterfaceGeom, BondedInterfacePhys, MoreauJeanSolver  # noqa: E402,F401
+from yade.wrapper import BondedCellMat, BondedInterfaceGeom, BondedInterfacePhys, FlightTimeStepper, MoreauJeanSolver  # noqa: E402,F401
 
 from . import shapes  # noqa: E402,F401
 from ._native import native  # noqa: E402,F401

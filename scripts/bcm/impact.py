@@ -5,6 +5,7 @@ The run starts at the instant of contact, lowest vertex on the plane, every cell
 is the exact state the fall from 2R with the release speed sqrt(v² - 4gR) reaches. It stops by itself
 when the impact is over (see `ImpactSettings.quiet`), and returns one flat dict of inputs and outputs.
 """
+import collections
 import dataclasses
 import math
 import os
@@ -13,7 +14,7 @@ import time
 
 from yade import O
 from yade.minieigenHP import Quaternion, Vector3
-from yade.wrapper import BondedCellMat
+from yade.wrapper import BondedCellMat, FlightTimeStepper
 
 from . import checks, scene, shapes
 from .fragments import Fragments
@@ -61,7 +62,9 @@ class ImpactSettings:
     whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
     [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
-    points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); flight_steps
+    (>= 1: a step after one in which nothing touched and nothing failed is flight_steps × dt long, FlightTimeStepper; a
+    contact shortens it to dt, so that every collision lasts dt; 1: every step dt); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
@@ -108,6 +111,7 @@ class ImpactSettings:
     rigid_after: float = None
     rigid_wake_speed: float = None
     rigid_intact: bool = True
+    flight_steps: int = 10
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
@@ -156,6 +160,7 @@ class ImpactSettings:
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
         if not isinstance(c.rigid_intact, bool):
             raise TypeError("rigid_intact = %r: expected True or False" % (c.rigid_intact,))
+        c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
@@ -237,7 +242,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
                               andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
-                              rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact)
+                              rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True
@@ -264,38 +269,46 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         vtk.write()
     build_time = time.perf_counter() - wall0
 
-    window_steps = max(20, int(math.ceil(s.window / s.dt)))
+    # The window and the time limits are times: steps in flight are longer (flight_steps).  In steps of dt the window
+    # is at least 20 steps long.
+    window = max(s.window, 20 * s.dt)
     if s.end_time is not None:
-        max_steps = max(1, int(round(s.end_time / s.dt)))
+        t_end = max(1, int(round(s.end_time / s.dt))) * s.dt
     else:
-        max_steps = max(window_steps, int(math.ceil(s.max_time / s.dt)))
-    ring = [(0.0, 0.0)] * (window_steps + 1)  # (exchanged, failed area) of the last window_steps + 1 steps
+        t_end = max(window, math.ceil(s.max_time / s.dt) * s.dt)
+    ring = collections.deque([(0.0, 0.0, 0.0)])  # (time, exchanged, failed area) after each step of the last window
     history = {"t": [], "failed": []}
     say = _Progress(progress)
     end = "time limit"
     steps = 0
+    t = 0.0
     first_iter = O.iter  # the scene's iteration counter during the impact's first step
-    while steps < max_steps:
+    stepper = O.engines[0] if isinstance(O.engines[0], FlightTimeStepper) else None
+    while t < t_end - 0.5 * s.dt:
+        if stepper and t + stepper.flightSteps * s.dt > t_end + 0.5 * s.dt:
+            stepper.flightSteps = 1  # the last steps end at t_end, not past it
         O.step()
         steps += 1
-        ring[steps % len(ring)] = (_exchanged(), solver.failedArea)  # the area also grows when single points fail
+        t += O.dt  # the step's length: the stepper sets it at the start of a step, the solver may shorten it
+        ring.append((t, _exchanged(), solver.failedArea))  # the area also grows when single points fail
+        while len(ring) > 2 and ring[1][0] <= t - window * (1 - 1e-9):
+            ring.popleft()  # ring[0]: the last state at least a window ago
         if vtk and steps % vtk_every == 0:
             vtk.write()
         if history_every and (steps % history_every == 0 or steps == 1):
-            _record(history, steps * s.dt, solver.nFailed)
-        if s.end_time is None and steps > window_steps:
-            then = ring[(steps + 1) % len(ring)]
-            now = ring[steps % len(ring)]
-            if now[1] == then[1] and now[0] - then[0] <= s.quiet * W_k_minus:
+            _record(history, t, solver.nFailed)
+        if s.end_time is None and ring[0][0] > 0:  # a state a window ago, after the first step
+            then, now = ring[0], ring[-1]
+            if now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus:
                 end = "quiet"
                 break
         say("step %d (t = %.4g s), %d/%d interfaces failed, %s in the last step, %.0f s"
-            % (steps, steps * s.dt, solver.nFailed, len(particle.interfaces),
+            % (steps, t, solver.nFailed, len(particle.interfaces),
                "%d sweeps" % solver.sweeps if s.solver == "nlgs" else "%d Newton iterations%s"
                % (solver.newtonIterations, " + %d NLGS sweeps" % solver.sweeps if solver.sweeps else ""),
                time.perf_counter() - wall0))
-    if history_every and history["t"][-1] != steps * s.dt:
-        _record(history, steps * s.dt, solver.nFailed)
+    if history_every and history["t"][-1] != t:
+        _record(history, t, solver.nFailed)
     if s.end_time is not None:
         end = "fixed time"
     elif end != "quiet":
@@ -364,7 +377,9 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "normalised_stress": normalised_stress(s.Cn, out["s_total"], s.dt, particle.mass, s.velocity),
         "collision_duration": collision_duration(s.diameter, s.density, s.young),
         "steps": steps,
-        "simulated_time": steps * s.dt,
+        "flight_steps_taken": solver.longSteps,  # steps flight_steps × dt long (nothing touched)
+        "shortened_steps": solver.shortenedSteps,  # of those planned, the ones a contact shortened to dt
+        "simulated_time": t,
         "sweeps_total": solver.totalSweeps,
         "newton_iterations_total": solver.totalNewtonIterations,
         "newton_fallback_steps": solver.fallbackSteps,
@@ -378,10 +393,10 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "max_penetration": solver.maxPenetration,
         "energy_closure_error": budget["closure_error"],
         "end_criterion": end,
-        "window_steps": window_steps,
+        "window_steps": max(20, int(math.ceil(s.window / s.dt))),
     })
     wall = time.perf_counter() - wall0
-    engine_s = [1e-9 * e.execTime for e in O.engines]
+    engine_s = [1e-9 * e.execTime for e in O.engines[-4:]]  # after the stepper, if any: resetter, collider, loop, solver
     out.update({
         "wall_time_s": wall,
         "time_build_s": build_time,

@@ -2,7 +2,7 @@
 import math
 
 from yade import O, utils
-from yade.wrapper import (Bo1_Polyhedra_SweptAabb, Bo1_Wall_Aabb, CellCellGeom, BondedCellMat, ForceResetter,
+from yade.wrapper import (FlightTimeStepper, Bo1_Polyhedra_SweptAabb, Bo1_Wall_Aabb, CellCellGeom, BondedCellMat, ForceResetter,
                           Ig2_Polyhedra_Polyhedra_CellContactGeom, Ig2_Polyhedra_Wall_CellPlaneGeom,
                           InsertionSortCollider, InteractionLoop, Ip2_BondedCellMat_BondedCellMat_CellContactPhys,
                           Law2_CellContactGeom_CellContactPhys_MoreauJean, MoreauJeanSolver)
@@ -20,7 +20,7 @@ ENERGY_SUMS = {"friction": ("frictionPlane", "frictionCells"), "collision": ("co
 
 def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_interface=3, point_placement="ellipse",
             alert_distance=0.0,
-            bound_margin=0.0, max_plane_points=0, label="solver", **solver_options):
+            bound_margin=0.0, max_plane_points=0, flight_steps=1, label="solver", **solver_options):
     """The engine list of a bonded-cell simulation; reads as the algorithm:
 
         ForceResetter -> collider (bounds of cells and walls) -> InteractionLoop (contact points of
@@ -29,13 +29,16 @@ def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_i
     Bounding boxes are enlarged by the distance each cell travels in 3 steps (plus bound_margin [m]),
     so that the collider proposes cell-plane pairs before they touch. point_placement: 'ellipse'
     (points_per_interface points on each interface's inertia ellipse) or 'vertices' (its corners, at most 4).
+    flight_steps > 1: the list starts with a FlightTimeStepper, which makes a step after one in which nothing touched
+    and nothing failed flight_steps × O.dt long (a contact shortens it to O.dt again: every collision lasts O.dt).
     """
     if point_placement not in ("ellipse", "vertices"):
         raise ValueError("point_placement = %r is invalid: must be 'ellipse' or 'vertices'" % (point_placement,))
     gravity = checks.vector3("gravity", gravity)
     checks.non_negative("bound_margin", bound_margin)
     checks.non_negative("alert_distance", alert_distance)
-    return [
+    flight_steps = checks.integer("flight_steps", flight_steps, 1)
+    return ([FlightTimeStepper(flightSteps=flight_steps)] if flight_steps > 1 else []) + [
         ForceResetter(),
         InsertionSortCollider([Bo1_Polyhedra_SweptAabb(margin=bound_margin), Bo1_Wall_Aabb()], verletDist=0),
         InteractionLoop(

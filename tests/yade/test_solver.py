@@ -820,3 +820,56 @@ class SolverSettings(unittest.TestCase):
         self.assertGreater(solver().unconvergedSteps, 0)
         self.assertFalse(solver().converged)
         self.assertEqual(solver().sweeps, 2)
+
+
+class FlightSteps(unittest.TestCase):
+    """FlightTimeStepper: steps flightSteps × dt long while nothing touches, every contact solved in a step of dt."""
+    a, dt, k = 1e-3, 1e-4, 5
+
+    def setUp(self):
+        O.reset()
+        self.block = O.bodies[bcm.build_cells([cube(self.a, (0, 0, 0.005))], material=bcm.BondedCellMat(density=1000, mu=0.3)).cell_ids[0]]
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-12, flight_steps=self.k)
+        O.dt = self.dt
+        O.trackEnergy = True
+
+    def test_a_falling_block_flies_in_long_steps_and_lands_in_a_step_of_dt(self):
+        z0, t, landed = self.block.state.pos[2], 0.0, False
+        for _ in range(200):
+            O.step()
+            t += O.dt
+            touching = solver().nClosed + solver().nOpen > 0
+            if touching:
+                self.assertEqual(O.dt, self.dt)  # a contact's step is the collision duration, whatever was planned
+                landed = True
+            elif not landed:  # free fall: the θ-method is exact under constant gravity, in steps of any length
+                self.assertAlmostEqual(self.block.state.pos[2], z0 - 0.5 * G * t * t, delta=1e-12)
+        self.assertTrue(landed)
+        self.assertGreater(solver().longSteps, 10)
+        self.assertGreaterEqual(solver().shortenedSteps, 1)  # the landing was planned long
+        self.assertAlmostEqual(self.block.state.vel[2], 0.0, delta=1e-9)  # e = 0: at rest on the plane
+        # θ-method: penetration <= (1-θ) h |u_n| at impact, with h = dt (a long step would allow flightSteps times that)
+        v_impact = math.sqrt(2 * G * (z0 - 0.5 * self.a))
+        self.assertLessEqual(solver().maxPenetration, 0.5 * self.dt * (v_impact + G * self.dt) * (1 + 1e-9))
+        self.assertLess(bcm.scene.energy_budget(0.0)["closure_error"], 1e-9)
+
+    def test_a_step_of_one_dt_is_the_plain_solver(self):
+        O.engines = bcm.scene.engines(tolerance=1e-12)  # flight_steps 1: no stepper
+        self.assertFalse(any(isinstance(e, bcm.FlightTimeStepper) for e in O.engines))
+        for _ in range(20):
+            O.step()
+            self.assertEqual(O.dt, self.dt)
+        self.assertEqual(solver().longSteps, 0)
+
+    def test_invalid_settings_are_rejected_by_name(self):
+        O.engines[0].flightSteps = 0
+        with self.assertRaisesRegex(Exception, "flightSteps"):
+            O.step()
+        O.engines = [bcm.FlightTimeStepper()] + O.engines[1:-1]  # no solver
+        with self.assertRaisesRegex(Exception, "no MoreauJeanSolver"):
+            O.step()
+        with self.assertRaisesRegex(ValueError, "flight_steps"):
+            ImpactSettings(flight_steps=0).checked()
+        with self.assertRaisesRegex(ValueError, "flight_steps"):
+            bcm.scene.engines(flight_steps=0)

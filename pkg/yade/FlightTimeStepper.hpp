@@ -1,0 +1,32 @@
+// Longer steps while nothing touches: in rigid contact dynamics the step is the collision duration (MODEL.md §3),
+// but a particle or its fragments in free flight, held together by their interfaces alone, have no collision to
+// resolve, and the steps of that flight only integrate the motion.
+#pragma once
+#include <core/TimeStepper.hpp>
+
+namespace yade {
+
+class MoreauJeanSolver;
+
+class FlightTimeStepper : public TimeStepper {
+public:
+	void computeTimeStep(Scene*) override;
+	void validate() const; // throws std::invalid_argument naming the setting out of range
+
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS(FlightTimeStepper, TimeStepper,
+		"Sets each step's length for a :yref:`MoreauJeanSolver` (put it first in O.engines): :yref:`collisionStep<FlightTimeStepper.collisionStep>` "
+		"while anything touches, :yref:`flightSteps<FlightTimeStepper.flightSteps>` times that while nothing does. With rigid bodies and "
+		"e = 0 a collision is resolved within one step, so the step is the collision duration; a step after one whose problem had no "
+		"cohesionless point (contact, failed interface or point, plane) and in which no interface failed has no collision to resolve "
+		"and is made longer. Bounds and alert distances of that step are computed for its length; if its problem nevertheless has a "
+		"cohesionless point that can close within it, the solver shortens it to collisionStep before solving "
+		"(:yref:`MoreauJeanSolver.shortenedSteps`), so that every collision still lasts collisionStep.",
+		((Real, collisionStep, 0, , "The step while anything touches [s], > 0; 0: O.dt at the first step."))
+		((int, flightSteps, 10, , "Length of a step in flight, in collisionSteps, >= 1 (1: every step collisionStep long)."))
+	);
+	// clang-format on
+};
+REGISTER_SERIALIZABLE(FlightTimeStepper);
+
+} // namespace yade
