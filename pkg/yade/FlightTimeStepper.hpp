@@ -22,7 +22,7 @@ public:
 		"and is made longer. Bounds and alert distances of that step are computed for its length; if its problem nevertheless has a "
 		"cohesionless point that can close within it, the solver shortens it to collisionStep before solving "
 		"(:yref:`MoreauJeanSolver.shortenedSteps`), so that every collision still lasts collisionStep.",
-		((Real, collisionStep, 0, , "The step while anything touches [s], > 0; 0: O.dt at the first step."))
+		((Real, collisionStep, 0, , "The step while anything touches [s], >= 0; 0: O.dt at the first step. The stepper sets O.dt at every step: to change the step, change this, not O.dt."))
 		((int, flightSteps, 10, , "Length of a step in flight, in collisionSteps, >= 1 (1: every step collisionStep long)."))
 	);
 	// clang-format on
