@@ -38,10 +38,10 @@ CONFIGS = {
     "restart1": ({"anderson_restart": 1.0}, "Anderson's memory restarted at every rise of the measure (the rule before 2026-12-18)"),
     "morning": ({"velocity_floor": lambda v: 0.02 * v, "anderson_restart": 1.0},
                 "the defaults of the morning of 2026-12-18: velocity floor 0.02 v, Anderson restarted at every rise"),
-    "flight1": ({"flight_steps": 1}, "every step dt long, also in flight (the rule before 2026-12-18)"),
-    "flight5": ({"flight_steps": 5}, "a step after one in which nothing touched and nothing failed is 5 dt long (FlightTimeStepper; the default: 10)"),
+    "flight2": ({"flight_steps": 2}, "a step after one in which nothing touched and nothing failed is 2 dt long (FlightTimeStepper)"),
+    "flight5": ({"flight_steps": 5}, "the same, 5 dt"),
+    "flight10": ({"flight_steps": 10}, "the same, 10 dt"),
     "flight20": ({"flight_steps": 20}, "the same, 20 dt"),
-    "flight50": ({"flight_steps": 50}, "the same, 50 dt"),
     "nofloor": ({"velocity_floor": 0.0}, "no velocity floor in the convergence measures: every step solved to tol times its own "
                 "free relative velocities (the default until 2026-12-18)"),
 }

@@ -111,7 +111,7 @@ class ImpactSettings:
     rigid_after: float = None
     rigid_wake_speed: float = None
     rigid_intact: bool = True
-    flight_steps: int = 10
+    flight_steps: int = 1
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None

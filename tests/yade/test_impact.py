@@ -105,9 +105,10 @@ class Outputs(unittest.TestCase):
 
     def test_a_particle_that_leaves_the_plane_flies_in_long_steps_to_the_same_outcome(self):
         case = dict(cells=20, seed=0, velocity=0.5, window=3e-5, max_sweeps=1000)  # the regression set's rebound
-        every = run(ImpactSettings(flight_steps=1, **case), progress=None)
+        every = run(ImpactSettings(**case), progress=None)  # the default: every step dt
+        self.assertEqual(every["flight_steps"], 1)
         self.assertEqual(len(O.engines), 4)  # no stepper
-        flying = run(ImpactSettings(**case), progress=None)
+        flying = run(ImpactSettings(flight_steps=10, **case), progress=None)
         self.assertEqual(flying["flight_steps"], 10)
         self.assertEqual(O.engines[0].flightSteps, 10)
         self.assertEqual(every["flight_steps_taken"], 0)
@@ -120,7 +121,7 @@ class Outputs(unittest.TestCase):
         self.assertAlmostEqual(flying["e_k2"] / every["e_k2"], 1.0, delta=0.03)
         self.assertLess(flying["energy_closure_error"], 1e-9)
         # a fixed end time is reached exactly: the last steps are dt again
-        fixed = run(ImpactSettings(end_time=2e-5, **case), progress=None)
+        fixed = run(ImpactSettings(end_time=2e-5, flight_steps=10, **case), progress=None)
         self.assertGreater(fixed["flight_steps_taken"], 0)
         self.assertAlmostEqual(fixed["simulated_time"], round(2e-5 / fixed["dt"]) * fixed["dt"], delta=1e-6 * fixed["dt"])
         self.assertEqual(fixed["end_criterion"], "fixed time")
