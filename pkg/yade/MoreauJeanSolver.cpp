@@ -459,6 +459,7 @@ void MoreauJeanSolver::action()
 	std::vector<InnerInterface> inner; // intact interfaces inside checked rigid fragments
 	std::vector<Crack>          cracks; // and their failed ones
 	sweeps = 0;
+	bool hasContactPoint = false; // a cohesionless point in the problem solved (its last pose, after refused checks)
 	for (;;) { // once, or again without the rigid fragments a check refused
 		dofs = freeDofs;
 		E    = freeEnergy;
@@ -617,8 +618,8 @@ void MoreauJeanSolver::action()
 		}
 
 		// a step longer than a collision may last (FlightTimeStepper) in which a contact can close: taken again as one
-		if (collisionStep > 0 && h > collisionStep
-		    && std::any_of(points.begin(), points.end(), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; })) {
+		hasContactPoint = std::any_of(points.begin(), points.end(), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
+		if (collisionStep > 0 && h > collisionStep && hasContactPoint) {
 			++shortenedSteps;
 			scene->dt = collisionStep;
 			action();
@@ -884,7 +885,7 @@ void MoreauJeanSolver::action()
 		}
 	}
 	if (scene->trackEnergy) addEnergies(E);
-	touching       = nClosed + nOpen > 0 || nFailedLastStep > 0;
+	touching       = hasContactPoint || nFailedLastStep > 0;
 	if (collisionStep > 0 && h > collisionStep) ++longSteps;
 	if (nFailedLastStep > 0 || fragmentOf.size() != nb) updateFragments();
 	chooseRigidFragments();
