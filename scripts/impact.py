@@ -73,6 +73,9 @@ add("--rigid-intact", action=argparse.BooleanOptionalAction, default=D.rigid_int
 add("--flight-steps", type=int, default=D.flight_steps,
     help="a step after one in which nothing touched and nothing failed is this many dt long (FlightTimeStepper); "
          "a contact shortens it to dt, so that every collision lasts dt; 1: every step dt (default %(default)s)")
+add("--flight-sweeps", type=int, default=D.flight_sweeps,
+    help="a long step whose NLGS took more sweeps than this ends the flight: steps are dt again until one touches "
+         "(default %(default)s)")
 add("--relaxation", type=float, default=D.relaxation, help="NLGS relaxation, in (0, 2) (default %(default)s)")
 add("--anderson", type=int, default=D.anderson, help="Anderson acceleration depth, 0: plain NLGS (default %(default)s)")
 add("--anderson-restart", type=float, default=D.anderson_restart,
@@ -127,7 +130,7 @@ settings = ImpactSettings(
     law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
     en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
-    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_intact=args.rigid_intact, flight_steps=args.flight_steps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
+    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_intact=args.rigid_intact, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
     check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)

@@ -24,6 +24,10 @@ public:
 		"(:yref:`MoreauJeanSolver.shortenedSteps`), so that every collision still lasts collisionStep.",
 		((Real, collisionStep, 0, , "The step while anything touches [s], >= 0; 0: O.dt at the first step. The stepper sets O.dt at every step: to change the step, change this, not O.dt."))
 		((int, flightSteps, 10, , "Length of a step in flight, in collisionSteps, >= 1 (1: every step collisionStep long)."))
+		((int, flightSweeps, 100, , "A long step whose NLGS took more than this many sweeps, after one of the same flight took at most that many, ends the flight, >= 0: the following steps are collisionStep long until one touches (:yref:`MoreauJeanSolver.touching`). Such a step is a flying mechanism at work (cells moving against their interfaces' caps), whose dissipation depends on the step length; the first long steps of a flight are exempt until one takes at most flightSweeps, because they solve again from the impulses of a shorter step (docs/benchmarks.md, 'Flight steps')."))
+		((bool, flightArmed, false, Attr::readonly, "Whether a long step of the present flight took at most :yref:`flightSweeps<FlightTimeStepper.flightSweeps>` sweeps (from then on a long step above it ends the flight)."))
+		((bool, flightEnded, false, Attr::readonly, "Whether the present flight was ended by a long step above :yref:`flightSweeps<FlightTimeStepper.flightSweeps>` sweeps (steps are collisionStep until one touches)."))
+		((long, flightsEnded, 0, Attr::readonly, "Flights ended that way since the stepper was created."))
 	);
 	// clang-format on
 };

@@ -64,7 +64,8 @@ class ImpactSettings:
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
     points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); flight_steps
     (>= 1: a step after one in which nothing touched and nothing failed is flight_steps × dt long, FlightTimeStepper; a
-    contact shortens it to dt, so that every collision lasts dt; 1: every step dt); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
+    contact shortens it to dt, so that every collision lasts dt; 1: every step dt) and flight_sweeps (a long step whose
+    NLGS took more sweeps ends the flight until a step touches again); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
@@ -112,6 +113,7 @@ class ImpactSettings:
     rigid_wake_speed: float = None
     rigid_intact: bool = True
     flight_steps: int = 1
+    flight_sweeps: int = 100
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
@@ -161,6 +163,7 @@ class ImpactSettings:
         if not isinstance(c.rigid_intact, bool):
             raise TypeError("rigid_intact = %r: expected True or False" % (c.rigid_intact,))
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
+        c.flight_sweeps = checks.integer("flight_sweeps", c.flight_sweeps, 0)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
@@ -242,7 +245,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
                               andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
-                              rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps)
+                              rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
+                              flight_sweeps=s.flight_sweeps)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True
@@ -379,6 +383,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "steps": steps,
         "flight_steps_taken": solver.longSteps,  # steps flight_steps × dt long (nothing touched)
         "shortened_steps": solver.shortenedSteps,  # of those planned, the ones a contact shortened to dt
+        "flights_ended": stepper.flightsEnded if stepper else 0,  # by a long step above flight_sweeps sweeps
         "simulated_time": t,
         "sweeps_total": solver.totalSweeps,
         "newton_iterations_total": solver.totalNewtonIterations,

@@ -20,7 +20,7 @@ ENERGY_SUMS = {"friction": ("frictionPlane", "frictionCells"), "collision": ("co
 
 def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_interface=3, point_placement="ellipse",
             alert_distance=0.0,
-            bound_margin=0.0, max_plane_points=0, flight_steps=1, label="solver", **solver_options):
+            bound_margin=0.0, max_plane_points=0, flight_steps=1, flight_sweeps=100, label="solver", **solver_options):
     """The engine list of a bonded-cell simulation; reads as the algorithm:
 
         ForceResetter -> collider (bounds of cells and walls) -> InteractionLoop (contact points of
@@ -30,7 +30,8 @@ def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_i
     so that the collider proposes cell-plane pairs before they touch. point_placement: 'ellipse'
     (points_per_interface points on each interface's inertia ellipse) or 'vertices' (its corners, at most 4).
     flight_steps > 1: the list starts with a FlightTimeStepper, which makes a step after one in which nothing touched
-    and nothing failed flight_steps × O.dt long (a contact shortens it to O.dt again: every collision lasts O.dt).
+    and nothing failed flight_steps × O.dt long (a contact shortens it to O.dt again: every collision lasts O.dt); a long
+    step whose NLGS took more than flight_sweeps sweeps ends the flight until a step touches again.
     """
     if point_placement not in ("ellipse", "vertices"):
         raise ValueError("point_placement = %r is invalid: must be 'ellipse' or 'vertices'" % (point_placement,))
@@ -38,7 +39,8 @@ def engines(gravity=(0, 0, -9.81), tolerance=1e-6, max_sweeps=1000, points_per_i
     checks.non_negative("bound_margin", bound_margin)
     checks.non_negative("alert_distance", alert_distance)
     flight_steps = checks.integer("flight_steps", flight_steps, 1)
-    return ([FlightTimeStepper(flightSteps=flight_steps)] if flight_steps > 1 else []) + [
+    flight_sweeps = checks.integer("flight_sweeps", flight_sweeps, 0)
+    return ([FlightTimeStepper(flightSteps=flight_steps, flightSweeps=flight_sweeps)] if flight_steps > 1 else []) + [
         ForceResetter(),
         InsertionSortCollider([Bo1_Polyhedra_SweptAabb(margin=bound_margin), Bo1_Wall_Aabb()], verletDist=0),
         InteractionLoop(

@@ -854,6 +854,36 @@ class FlightSteps(unittest.TestCase):
         self.assertLessEqual(solver().maxPenetration, 0.5 * self.dt * (v_impact + G * self.dt) * (1 + 1e-9))
         self.assertLess(bcm.scene.energy_budget(0.0)["closure_error"], 1e-9)
 
+    def test_a_long_step_above_flight_sweeps_ends_the_flight_until_a_step_touches(self):
+        # a bonded pair solved on its cells (no rigid check): every step's NLGS sweeps its interface's points
+        O.reset()
+        bcm.build_cells([cube(self.a, (0, 0, 0.005)), cube(self.a, (self.a, 0, 0.005))], material=bcm.BondedCellMat(density=1000))
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-12, flight_steps=self.k, rigidIntact=False)
+        O.dt = self.dt
+        stepper = O.engines[0]
+        self.assertEqual(stepper.flightSweeps, 100)
+        for _ in range(5):  # the first step touches (true before any step), the next ones fly within 100 sweeps
+            O.step()
+        self.assertEqual(O.dt, self.k * self.dt)
+        self.assertTrue(stepper.flightArmed)
+        self.assertGreater(solver().sweeps, 0)
+        stepper.flightSweeps = 0  # the last long step is above it: the next step is judged on it
+        O.step()
+        self.assertEqual(O.dt, self.dt)
+        self.assertTrue(stepper.flightEnded)
+        self.assertEqual(stepper.flightsEnded, 1)
+        steps = 0
+        while solver().nClosed + solver().nOpen == 0:
+            O.step()
+            self.assertEqual(O.dt, self.dt)  # until the pair lands
+            steps += 1
+            self.assertLess(steps, 400)
+        O.step()  # the stepper reads the landing step at the start of the next one
+        self.assertFalse(stepper.flightEnded)
+        self.assertFalse(stepper.flightArmed)
+        self.assertEqual(stepper.flightsEnded, 1)
+
     def test_a_step_of_one_dt_is_the_plain_solver(self):
         O.engines = bcm.scene.engines(tolerance=1e-12)  # flight_steps 1: no stepper
         self.assertFalse(any(isinstance(e, bcm.FlightTimeStepper) for e in O.engines))
@@ -866,6 +896,9 @@ class FlightSteps(unittest.TestCase):
         O.engines[0].flightSteps = 0
         with self.assertRaisesRegex(Exception, "flightSteps"):
             O.step()
+        O.engines[0].flightSteps, O.engines[0].flightSweeps = 2, -1
+        with self.assertRaisesRegex(Exception, "flightSweeps"):
+            O.step()
         O.engines = [bcm.FlightTimeStepper()] + O.engines[1:-1]  # no solver
         with self.assertRaisesRegex(Exception, "no MoreauJeanSolver"):
             O.step()
@@ -873,3 +906,7 @@ class FlightSteps(unittest.TestCase):
             ImpactSettings(flight_steps=0).checked()
         with self.assertRaisesRegex(ValueError, "flight_steps"):
             bcm.scene.engines(flight_steps=0)
+        with self.assertRaisesRegex(ValueError, "flight_sweeps"):
+            ImpactSettings(flight_sweeps=-1).checked()
+        with self.assertRaisesRegex(ValueError, "flight_sweeps"):
+            bcm.scene.engines(flight_steps=2, flight_sweeps=-1)
