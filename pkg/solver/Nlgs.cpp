@@ -141,36 +141,52 @@ namespace solver {
 			}
 		};
 
-		// The forward order split by domain: points inside domain d (in `order`'s order) form part d, the
-		// points joining two domains (or touching no moving body of one) the last part.
+		// The forward order split by domain (slabs stacked in order): part d holds the points (in `order`'s order) whose
+		// moving bodies lie in domains d and d + 1 or in d alone, so that the parts of even domains share no moving body,
+		// nor those of odd ones; the last part holds the rest (bodies of no domain, or of domains further apart).
 		std::vector<std::vector<size_t>> splitByDomain(const std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings)
 		{
 			std::vector<std::vector<size_t>> parts(size_t(settings.domains) + 1);
 			auto domainOf = [&](int body) { return size_t(body) < settings.bodyDomain.size() ? settings.bodyDomain[size_t(body)] : -1; };
 			for (size_t k : order) {
-				const int a = domainOf(points[k].a), b = domainOf(points[k].b);
-				const int d = a < 0 ? b : (b < 0 || b == a ? a : -1);
-				parts[d >= 0 && d < settings.domains ? size_t(d) : parts.size() - 1].push_back(k);
+				int a = domainOf(points[k].a), b = domainOf(points[k].b);
+				if (a < 0) a = b;
+				if (b < 0) b = a;
+				const int low = std::min(a, b);
+				parts[low >= 0 && std::max(a, b) - low <= 1 && low < settings.domains ? size_t(low) : parts.size() - 1].push_back(k);
 			}
 			return parts;
 		}
 
-		// work(d) for every part d: the domains' parts side by side on up to settings.threads threads (they share
-		// no moving body), then the joining points' part.
+		// work(d) for every part d: the even domains' parts side by side on up to settings.threads threads, then the odd
+		// ones', then the last part.  The same updates as part 0, 2, 4, ..., 1, 3, ..., last in sequence, on any number of
+		// threads: parts side by side share no moving body.
 		template <class Work> void forEachPart(const std::vector<std::vector<size_t>>& parts, const Settings& settings, Work work)
 		{
-			const long inside = long(parts.size()) - 1;
-#pragma omp parallel for num_threads(std::max(1, std::min(settings.threads, int(inside)))) schedule(static, 1) if (settings.threads > 1 && inside > 1)
-			for (long d = 0; d < inside; ++d) work(size_t(d));
+			const long domains = long(parts.size()) - 1;
+			const long widest  = (domains + 1) / 2; // parts side by side in a phase
+			// one parallel region for both phases (a sweep of 100 cells lasts ~0.2 ms: each region's start counts)
+#pragma omp parallel num_threads(std::max(1, std::min(settings.threads, int(widest)))) if (settings.threads > 1 && widest > 1)
+			for (long parity = 0; parity < 2; ++parity) {
+				const long count = (domains - parity + 1) / 2;
+#pragma omp for schedule(static, 1)
+				for (long k = 0; k < count; ++k) work(size_t(parity + 2 * k));
+			}
 			work(parts.size() - 1);
 		}
 
-		// One sweep over the parts.  Each part's sums of the measure are added in part order, so that they do not
-		// depend on the threads.
-		std::pair<double, double> domainSweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<std::vector<size_t>>& parts, const Settings& settings)
+		// One sweep over the parts, each in pairs where it can (PairedSweep over the part's points).  Each part's sums
+		// of the measure are added in part order, so that they do not depend on the threads.
+		std::pair<double, double> domainSweep(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<std::vector<size_t>>& parts,
+		                                      std::vector<PairedSweep>& paired, const Settings& settings)
 		{
 			std::vector<std::pair<double, double>> sums(parts.size(), { 0., 0. });
 			forEachPart(parts, settings, [&](size_t d) {
+				if (!paired.empty()) {
+					long updates = 0;
+					sums[d]      = paired[d].sweep(bodies, points, parts[d], settings, updates);
+					return;
+				}
 				double change = 0, size = 0; // locals: sums[] side by side would share a cache line between threads
 				for (size_t k : parts[d]) {
 					double s = 0;
@@ -259,7 +275,12 @@ namespace solver {
 		// instead of ~4m + 10 (the dot products' lanes run on across blocks, so the sums are the unblocked ones, to the bit).
 		class Anderson {
 		public:
-			explicit Anderson(size_t depth) : depth(depth), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
+			// chunked: the dot products summed chunk by chunk (fixed chunks of `chunk` doubles, each with its own lanes,
+			// the chunks' sums added in order) and the passes over the chunks shared by `threads` threads: the same bits
+			// on any number of threads (not the unchunked sums' bits).  For sweeps in domains, whose threads would
+			// otherwise wait on this serial vector work (a third of a 2-domain sweep's time on two threads).
+			Anderson(size_t depth, bool chunked, int threads)
+			    : depth(depth), chunked(chunked), threads(std::max(1, threads)), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
 			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate in `out`, and
 			// in `velocitiesOut` the bodies' velocities for it from theirs after the sweep (`velocities`): they are
 			// affine in the impulses, so the same combination gives them without re-applying every impulse.
@@ -289,24 +310,37 @@ namespace solver {
 				lastV          = velocities;
 				// one pass: f = g - x (kept as the next lastF), the new columns ΔF = f - f⁻, ΔG = g - g⁻, and the
 				// partial sums of ΔF_slot·ΔF_j (the Gram matrix's new row) and ΔF_j·f (the right-hand side)
-				std::vector<DotLanes> row(m), rhsLanes(m);
 				double* __restrict fs  = lastF.data();
 				double* __restrict gs  = lastG.data();
 				double* __restrict dFs = dF[slot].data();
 				double* __restrict dGs = dG[slot].data();
 				const double* __restrict gk = g.data();
 				const double* __restrict xk = x.data();
-				for (Eigen::Index begin = 0; begin < n; begin += block) {
-					const Eigen::Index end = std::min(n, begin + block);
-					newColumns(gk + begin, xk + begin, fs + begin, gs + begin, dFs + begin, dGs + begin, end - begin);
-					for (size_t j = 0; j < m; ++j) {
-						row[j].add(dFs, dF[j].data(), begin, end);
-						rhsLanes[j].add(dF[j].data(), fs, begin, end);
+				// lanes of chunk c for column j: row[c m + j], rhsLanes[c m + j]; unchunked, one chunk of n
+				const Eigen::Index span   = chunked ? chunk : std::max<Eigen::Index>(n, 1);
+				const long         chunks = long((n + span - 1) / span);
+				std::vector<DotLanes> row(size_t(chunks) * m), rhsLanes(size_t(chunks) * m);
+				auto firstPass = [&](long c) {
+					for (Eigen::Index begin = c * span; begin < std::min(n, (c + 1) * span); begin += block) {
+						const Eigen::Index end = std::min(n, begin + block);
+						newColumns(gk + begin, xk + begin, fs + begin, gs + begin, dFs + begin, dGs + begin, end - begin);
+						for (size_t j = 0; j < m; ++j) {
+							row[size_t(c) * m + j].add(dFs, dF[j].data(), begin, end);
+							rhsLanes[size_t(c) * m + j].add(dF[j].data(), fs, begin, end);
+						}
 					}
-				}
-				for (size_t j = 0; j < m; ++j) gram(slot, j) = gram(j, slot) = row[j].sum();
+				};
+				forChunks(chunks, firstPass);
 				Eigen::VectorXd rhs(m);
-				for (size_t j = 0; j < m; ++j) rhs[Eigen::Index(j)] = rhsLanes[j].sum();
+				for (size_t j = 0; j < m; ++j) {
+					double rowSum = 0, rhsSum = 0;
+					for (long c = 0; c < chunks; ++c) {
+						rowSum += row[size_t(c) * m + j].sum();
+						rhsSum += rhsLanes[size_t(c) * m + j].sum();
+					}
+					gram(slot, j) = gram(j, slot) = rowSum;
+					rhs[Eigen::Index(j)]          = rhsSum;
+				}
 				Eigen::MatrixXd G = gram.topLeftCorner(Eigen::Index(m), Eigen::Index(m));
 				G.diagonal().array() += 1e-14 * G.diagonal().maxCoeff() + 1e-300; // round-off level: keeps it definite
 				const Eigen::VectorXd gamma = G.ldlt().solve(rhs);
@@ -316,15 +350,17 @@ namespace solver {
 				}
 				// the other pass: out = g - Σ γ_j ΔG_j, the terms subtracted in j's order
 				double* __restrict o = out.data();
-				for (Eigen::Index begin = 0; begin < n; begin += block) {
-					const Eigen::Index end = std::min(n, begin + block);
-					for (Eigen::Index k = begin; k < end; ++k) o[k] = gk[k];
-					for (size_t j = 0; j < m; ++j) {
-						const double              c = gamma[Eigen::Index(j)];
-						const double* __restrict d = dG[j].data();
-						for (Eigen::Index k = begin; k < end; ++k) o[k] -= c * d[k];
+				forChunks(chunks, [&](long c) {
+					for (Eigen::Index begin = c * span; begin < std::min(n, (c + 1) * span); begin += block) {
+						const Eigen::Index end = std::min(n, begin + block);
+						for (Eigen::Index k = begin; k < end; ++k) o[k] = gk[k];
+						for (size_t j = 0; j < m; ++j) {
+							const double              cj = gamma[Eigen::Index(j)];
+							const double* __restrict d  = dG[j].data();
+							for (Eigen::Index k = begin; k < end; ++k) o[k] -= cj * d[k];
+						}
 					}
-				}
+				});
 				for (size_t j = 0; j < m; ++j) velocitiesOut -= gamma[Eigen::Index(j)] * dV[j];
 			}
 			void restart()
@@ -346,8 +382,17 @@ namespace solver {
 					lastG[k]       = g[k];
 				}
 			}
+			template <class Work> void forChunks(long chunks, Work work) const
+			{
+#pragma omp parallel for num_threads(std::min<long>(threads, chunks)) schedule(static) if (threads > 1 && chunks >= 4)
+				for (long c = 0; c < chunks; ++c) work(c);
+			}
 			static constexpr Eigen::Index block = 256; // doubles: 2 KB of each of the m + 6 vectors a pass reads, within a 32 KB L1
-			size_t                       depth, count = 0, oldest = 0;
+			static constexpr Eigen::Index chunk = 8 * block;
+			size_t                       depth;
+			bool                         chunked;
+			int                          threads;
+			size_t                       count = 0, oldest = 0;
 			Eigen::MatrixXd              gram;
 			std::vector<Eigen::VectorXd> dF, dG, dV;
 			Eigen::VectorXd              lastF, lastG, lastV;
@@ -396,17 +441,38 @@ namespace solver {
 			}
 		};
 
-		void gather(SweepLayout& points, size_t n, Eigen::VectorXd& x)
+		// work(k) for k in [0, n) on up to `threads` threads, in static blocks, where n reaches `least` (below it a
+		// parallel region costs more than it saves: the vectors of 1,500 points take microseconds)
+		template <class Work> void forEach(size_t n, int threads, Work work, size_t least = 4096)
 		{
-			x.resize(Eigen::Index(3 * n));
-			for (size_t k = 0; k < n; ++k) x.segment<3>(Eigen::Index(3 * k)) = points[k].r;
+#pragma omp parallel for num_threads(std::max(1, threads)) schedule(static) if (threads > 1 && n >= least)
+			for (long k = 0; k < long(n); ++k) work(size_t(k));
 		}
 
-		// squaredLawResidual(bodies, points, 1), its terms added in the caller's order
-		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n)
+		void gather(SweepLayout& points, size_t n, Eigen::VectorXd& x, int threads)
 		{
+			x.resize(Eigen::Index(3 * n));
+			forEach(n, threads, [&](size_t k) { x.segment<3>(Eigen::Index(3 * k)) = points[k].r; });
+		}
+		void scatter(const Eigen::VectorXd& x, SweepLayout& points, size_t n, int threads)
+		{
+			forEach(n, threads, [&](size_t k) { points[k].r = x.segment<3>(Eigen::Index(3 * k)); });
+		}
+
+		// squaredLawResidual(bodies, points, 1), its terms added in the caller's order; chunked (domains), in fixed chunks
+		// of points whose sums are added in order, shared by `threads` threads: the same bits on any number of them
+		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n, bool chunked, int threads)
+		{
+			const size_t        span   = chunked ? 512 : std::max<size_t>(n, 1);
+			const size_t        chunks = (n + span - 1) / span;
+			std::vector<double> sums(chunks, 0.);
+			forEach(chunks, chunked ? threads : 1, [&](size_t c) {
+				double sum = 0;
+				for (size_t k = c * span; k < std::min(n, (c + 1) * span); ++k) sum += squaredLawResidual(bodies, points[k], 1);
+				sums[c] = sum;
+			}, 8);
 			double sum = 0;
-			for (size_t k = 0; k < n; ++k) sum += squaredLawResidual(bodies, points[k], 1);
+			for (double x : sums) sum += x;
 			return sum;
 		}
 	}
@@ -428,41 +494,61 @@ namespace solver {
 		rep.converged   = false;
 		double velocity = 0;
 		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
-		Anderson        anderson(size_t(std::max(0, settings.andersonDepth)));
 		Eigen::VectorXd x, g, nxt, velocities, nextVelocities;
 		bool            scattered = false; // the points' impulses are nxt's
 		double          lastResidual = 1e300;
 		const bool      split        = settings.order == SweepOrder::Forward && settings.domains > 1 && !settings.bodyDomain.empty();
 		const auto      parts        = split ? splitByDomain(points, order, settings) : std::vector<std::vector<size_t>>();
+		auto            sweptParts   = parts; // where the sweeps find each part's points: in `points`, then in the layout
 		rep.joiningPoints            = split ? int(parts.back().size()) : 0;
+		// in domains the vector work between sweeps is shared by the sweeps' threads, in chunks that do not depend on them
+		const int vectorThreads = split ? std::max(1, settings.threads) : 1;
+		Anderson  anderson(size_t(std::max(0, settings.andersonDepth)), split, vectorThreads);
 		std::vector<size_t> held;
 		held.reserve(points.size());
 		SweepLayout layout(points);
 		const size_t n = points.size();
 		// forward sweeps without compression passes (whose revisits follow the points carrying compression) go in pairs
 		std::optional<PairedSweep> paired;
-		if (settings.order == SweepOrder::Forward && !split && settings.compressionPasses <= 0 && settings.pairedUpdates) {
-			paired.emplace(points, order, bodies);
-			rep.pairedPoints = paired->pairedPoints;
+		std::vector<PairedSweep>   pairedParts;
+		if (settings.order == SweepOrder::Forward && settings.compressionPasses <= 0 && settings.pairedUpdates) {
+			if (!split) {
+				paired.emplace(points, order, bodies);
+				rep.pairedPoints = paired->pairedPoints;
+			} else
+				for (const auto& part : parts) {
+					pairedParts.emplace_back(points, part, bodies);
+					rep.pairedPoints += pairedParts.back().pairedPoints;
+				}
 		}
 		for (int sweep = 0; sweep < settings.maxSweeps; ++sweep) {
 			// a step that is still unsolved after a few sweeps (most quiet steps take fewer) pays the copy once
 			if (sweep == settings.sweepLayoutAfter && settings.order == SweepOrder::Forward && !split && settings.baseOrder.size() == n)
 				layout.into(points, order);
+			if (sweep == settings.sweepLayoutAfter && split) { // each part's points side by side, in the part's order
+				std::vector<size_t> byPart;
+				byPart.reserve(n);
+				for (auto& part : sweptParts) {
+					const size_t first = byPart.size();
+					byPart.insert(byPart.end(), part.begin(), part.end());
+					std::iota(part.begin(), part.end(), first);
+				}
+				layout.into(points, byPart);
+			}
 			if (settings.order == SweepOrder::Random) std::shuffle(order.begin(), order.end(), rng);
 			const bool backward = settings.order == SweepOrder::Alternating && (sweep % 2 == 1);
 			// the impulses before the sweep: after an Anderson step they are the combination just scattered, to the bit
 			if (settings.andersonDepth > 0) {
 				if (scattered) x.swap(nxt);
-				else gather(layout, n, x);
+				else gather(layout, n, x, vectorThreads);
 				scattered = false;
 			}
 			if (split) rep.updates += long(points.size());
-			auto [change, size] = split    ? domainSweep(bodies, points, parts, settings)
+			auto [change, size] = split    ? domainSweep(bodies, *layout.active, sweptParts, pairedParts, settings)
 			                      : paired ? paired->sweep(bodies, *layout.active, order, settings, rep.updates)
 			                               : sweepOnce(bodies, *layout.active, order, backward, settings, held, rep.updates);
 			if (settings.measure != Measure::Impulse) size = velocity;
-			if (settings.measure == Measure::Residual) change = lawResidual(bodies, layout, n);
+			if (settings.measure == Measure::Residual) change = lawResidual(bodies, layout, n, split, vectorThreads);
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
 			if (settings.recordHistory) {
@@ -475,7 +561,7 @@ namespace solver {
 				break;
 			}
 			if (settings.measure == Measure::VelocityOrResidual && sweep % std::max(1, settings.residualEvery) == 0) {
-				const double sum  = lawResidual(bodies, layout, n);
+				const double sum  = lawResidual(bodies, layout, n, split, vectorThreads);
 				const double laws = velocity > 0 ? std::sqrt(sum / velocity) : std::sqrt(sum);
 				if (settings.recordHistory) rep.lawHistory.back() = laws;
 				if (laws <= settings.tolerance) {
@@ -491,10 +577,10 @@ namespace solver {
 					++rep.andersonRestarts;
 				}
 				lastResidual              = rep.residual;
-				gather(layout, n, g);
+				gather(layout, n, g, vectorThreads);
 				gatherVelocities(bodies, velocities);
 				anderson.next(x, g, nxt, velocities, nextVelocities);
-				for (size_t k = 0; k < n; ++k) layout[k].r = nxt.segment<3>(Eigen::Index(3 * k));
+				scatter(nxt, layout, n, vectorThreads);
 				scatterVelocities(nextVelocities, bodies);
 				scattered = true;
 			}
@@ -507,7 +593,7 @@ namespace solver {
 			plain.relaxation = 1;
 			plain.compressionPasses = 0;
 			if (split) {
-				domainSweep(bodies, points, parts, plain);
+				domainSweep(bodies, *layout.active, sweptParts, pairedParts, plain);
 				rep.updates += long(points.size());
 			} else sweepOnce(bodies, *layout.active, order, false, plain, held, rep.updates);
 			++rep.sweeps;

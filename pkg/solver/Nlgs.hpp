@@ -34,12 +34,13 @@ namespace solver {
 		double     relaxation = 1;    // r ← r + ω (r_local − r)
 		unsigned   seed       = 0;    // for SweepOrder::Random
 		std::vector<size_t> baseOrder; // the points' order in a forward sweep (empty: as stored)
-		// Forward sweeps without domains: before this sweep (counted from 0; < 0: never) the points are copied into the
-		// sweep's order for the rest of the solve, so that a sweep reads memory in sequence.  The same iteration to the
-		// last bit; it pays on steps that take many sweeps and on large scenes.
+		// Forward sweeps: before this sweep (counted from 0; < 0: never) the points are copied into the sweep's order (in
+		// domains: each domain's points side by side) for the rest of the solve, so that a sweep reads memory in sequence.
+		// The same iteration to the last bit; it pays on steps that take many sweeps and on large scenes.
 		int        sweepLayoutAfter = 30;
-		// Forward sweeps without domains or compression passes: consecutive interfaces that share no moving body have
-		// their points updated in pairs (the same updates, commuted where independent: the same bits), 0.9 of the time.
+		// Forward sweeps without compression passes: consecutive interfaces that share no moving body have their points
+		// updated in pairs (the same updates, commuted where independent: the same bits), 0.9 of the time.  In domains,
+		// within each domain's points.
 		bool       pairedUpdates = true;
 		// Paired sweeps over more points than this (< 0: never) request each point's memory a few pairs before its update:
 		// the same bits.  10,000 points are 6.4 MB, past what the caches of the measured machine hold with the rest.
@@ -58,9 +59,12 @@ namespace solver {
 		// are left to the next sweep.  Not applied to sweeps in domains.
 		int        compressionPasses = 0;
 		int        residualEvery = 8;   // VelocityOrResidual: the laws' residual tested after sweeps 1, 1 + residualEvery, ...
-		// Forward sweeps in domains: bodyDomain[id] in [0, domains) for every moving body (empty: one domain).
-		// A sweep solves the points inside each domain, the domains side by side on up to `threads` threads
-		// (they share no moving body), then the points joining domains; the result does not depend on threads.
+		// Forward sweeps in domains (slabs, numbered in order): bodyDomain[id] in [0, domains) for every moving body (empty:
+		// one domain).  Domain d's points are those whose moving bodies lie in d, or in d and d + 1; a sweep solves the
+		// even domains' points side by side on up to `threads` threads (they share no moving body), then the odd ones',
+		// then the points left (joining domains further apart).  The same updates as domains 0, 2, 4, ..., 1, 3, ... in
+		// sequence: the result depends on the domains, not on the threads (Anderson's sums and the laws' residual are
+		// then taken in fixed chunks, shared by the threads where the scene is large enough to pay).
 		std::vector<int> bodyDomain;
 		int              domains = 1;
 		int              threads = 1;

@@ -465,30 +465,37 @@ TEST(Solvers, NewtonKeepsBlockedAxes)
 
 TEST(Solvers, DomainsGiveBitIdenticalResultsOnOneAndTwoThreads)
 {
-	// the corner landing with weak caps (points open and slip): the block split at x = 1.5 into two domains
-	Scene plain = clusterOnGround(1.0, 0.05, true), one = plain, two = plain;
-	Settings set = tightNlgs();
-	set.tolerance     = 1e-10;
-	set.andersonDepth = 6;
-	const Report rp   = solve(plain.bodies, plain.points, set);
-	set.domains       = 2;
-	set.bodyDomain.assign(plain.bodies.size(), -1);
-	for (size_t k = 1; k < plain.bodies.size(); ++k) set.bodyDomain[k] = plain.centres[k][0] < 1.5 ? 0 : 1;
-	set.threads     = 1;
-	const Report r1 = solve(one.bodies, one.points, set);
-	set.threads     = 2;
-	const Report r2 = solve(two.bodies, two.points, set);
-	EXPECT_TRUE(rp.converged && r1.converged && r2.converged);
-	EXPECT_EQ(r1.joiningPoints, 4 * 2 * 4); // the faces between x = 1 and x = 2: 4 × 2 cells, 4 points each
-	EXPECT_EQ(r1.sweeps, r2.sweeps);
-	for (size_t k = 0; k < plain.bodies.size(); ++k) {
-		for (int i = 0; i < 3; ++i) {
-			EXPECT_EQ(one.bodies[k].v[i], two.bodies[k].v[i]) << "body " << k; // bit for bit
-			EXPECT_EQ(one.bodies[k].w[i], two.bodies[k].w[i]) << "body " << k;
+	// the corner landing with weak caps (points open and slip), the block cut into slabs along x: as stacked (a slab's
+	// part holds its points and those joining it to the next slab: nothing is left for the last part), and shuffled
+	// (slabs 0 2 1 3 from x = 0: the faces between x = 0 and 1 and between x = 2 and 3 join slabs two apart, and go
+	// to the last part, swept after the others)
+	for (const std::vector<int>& slabOfX : { std::vector<int> { 0, 1, 2, 3 }, std::vector<int> { 0, 2, 1, 3 } }) {
+		Scene    plain = clusterOnGround(1.0, 0.05, true), one = plain, two = plain;
+		Settings set   = tightNlgs();
+		set.tolerance     = 1e-10;
+		set.andersonDepth = 6;
+		set.sweepLayoutAfter = 5; // the parts' points copied side by side during the solve
+		const Report rp   = solve(plain.bodies, plain.points, set);
+		set.domains       = 4;
+		set.bodyDomain.assign(plain.bodies.size(), -1);
+		for (size_t k = 1; k < plain.bodies.size(); ++k) set.bodyDomain[k] = slabOfX[size_t(std::lround(plain.centres[k][0]))];
+		set.threads     = 1;
+		const Report r1 = solve(one.bodies, one.points, set);
+		set.threads     = 2;
+		const Report r2 = solve(two.bodies, two.points, set);
+		EXPECT_TRUE(rp.converged && r1.converged && r2.converged);
+		EXPECT_EQ(r1.joiningPoints, slabOfX[1] == 1 ? 0 : 2 * 4 * 2 * 4); // 2 × the faces between two x: 4 × 2 cells, 4 points each
+		EXPECT_GT(r1.pairedPoints, 0);
+		EXPECT_EQ(r1.sweeps, r2.sweeps);
+		for (size_t k = 0; k < plain.bodies.size(); ++k) {
+			for (int i = 0; i < 3; ++i) {
+				EXPECT_EQ(one.bodies[k].v[i], two.bodies[k].v[i]) << "body " << k; // bit for bit
+				EXPECT_EQ(one.bodies[k].w[i], two.bodies[k].w[i]) << "body " << k;
+			}
+			EXPECT_LT((one.bodies[k].v - plain.bodies[k].v).norm(), 1e-7) << "body " << k; // the same solution as one sweep
 		}
-		EXPECT_LT((one.bodies[k].v - plain.bodies[k].v).norm(), 1e-7) << "body " << k; // the same solution as one sweep
+		for (size_t k = 0; k < plain.points.size(); ++k) EXPECT_EQ(one.points[k].r, two.points[k].r) << "point " << k;
 	}
-	for (size_t k = 0; k < plain.points.size(); ++k) EXPECT_EQ(one.points[k].r, two.points[k].r) << "point " << k;
 }
 
 // Points copied into the sweep's order partway through a solve (or at once, or never) give the same iteration to the

@@ -456,11 +456,12 @@ class WarmStartAndDomains(unittest.TestCase):
                 self.assertEqual(len(i.phys.olderImpulses), len(i.phys.impulses))
 
     def test_domains_results_do_not_depend_on_threads(self):
-        one, budget = self.drop(domains=2, threads=1)
-        self.assertGreater(solver().joiningPoints, 0)
-        two, _ = self.drop(domains=2, threads=2)
+        one, budget = self.drop(domains=4, threads=1)
+        two, _ = self.drop(domains=4, threads=2)
         self.assertEqual(one, two)
         self.assertLess(budget["closure_error"], 1e-9, budget)
+        # the domains did change the sweeps' order: another iterate than one domain's
+        self.assertNotEqual(one, self.drop()[0])
 
 
 class RigidFragments(unittest.TestCase):
