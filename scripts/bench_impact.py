@@ -2,7 +2,7 @@
 against the extrapolated warm start, domains and threads, or Newton), in the same run; where the time goes.
 
     scripts/yade-bcm -n -x scripts/bench_impact.py [impact settings as key=value, e.g. cells=200] [--repeats 3] [--range]
-                                                   [--configs new extrapolated domains2 threads2 newton rigid20us ...]
+                                                   [--configs new extrapolated domains4 threads2 newton rigid20us ...]
                                                    [--seeds 0 1 2] [--velocities 6 10]
 (the settings first, or after "--": the lists of --configs, --seeds and --velocities would take them in)
 
@@ -25,8 +25,8 @@ from bcm.impact import ImpactSettings, run
 CONFIGS = {
     "new": ({}, "the defaults"),
     "extrapolated": ({"warm_start_order": 2}, "warm start extrapolated from the last two steps on intact points"),
-    "domains2": ({"domains": 2, "threads": 1}, "the defaults with 2 domains, on 1 thread"),
-    "threads2": ({"domains": 2, "threads": 2}, "the defaults with 2 domains, on 2 threads (the same results)"),
+    "domains4": ({"domains": 4, "threads": 1}, "the defaults with 4 domains (slabs: even ones side by side, then odd ones), on 1 thread"),
+    "threads2": ({"domains": 4, "threads": 2}, "the defaults with 4 domains, on 2 threads (the same results as on 1)"),
     "newton": ({"solver": "newton"}, "the defaults with the proximal Newton solver"),
     "rigid10us": ({"rigid_after": 1e-5}, "fragments whose cells saw no failure for 10 us move as rigid bodies"),
     "rigid20us": ({"rigid_after": 2e-5}, "the same after 20 us"),

@@ -6,6 +6,7 @@
 // Settings not given are the step's own.
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -63,10 +64,29 @@ static std::uint64_t fingerprint(const std::vector<BodyDofs>& bodies, const std:
 	return hash;
 }
 
+// Domains for a replay: the file keeps no positions, so the moving bodies are stacked by the mean place of their points in
+// the sweep's base order (from the supports up, as the engine sorts them) and cut into slabs of equal numbers of bodies.
+void assignSlabs(const Problem& problem, Settings& settings)
+{
+	std::vector<double> place(problem.bodies.size(), 0), count(problem.bodies.size(), 0);
+	const std::vector<size_t>& order = settings.baseOrder;
+	for (size_t k = 0; k < order.size(); ++k)
+		for (int body : { problem.points[order[k]].a, problem.points[order[k]].b }) {
+			place[size_t(body)] += double(k);
+			count[size_t(body)] += 1;
+		}
+	std::vector<std::pair<double, size_t>> moving;
+	for (size_t i = 0; i < problem.bodies.size(); ++i)
+		if (!problem.bodies[i].fixed && count[i] > 0) moving.push_back({ place[i] / count[i], i });
+	std::sort(moving.begin(), moving.end());
+	settings.bodyDomain.assign(problem.bodies.size(), -1);
+	for (size_t k = 0; k < moving.size(); ++k) settings.bodyDomain[moving[k].second] = int(size_t(settings.domains) * k / moving.size());
+}
+
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [history=0|1] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [domains=N] [threads=N] [history=0|1] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -94,8 +114,11 @@ int main(int argc, char** argv)
 			else if (key == "prefetchAbove") settings.prefetchAbove = numberOf<long>(key, value);
 			else if (key == "history") settings.recordHistory = numberOf<int>(key, value) != 0;
 			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, history, repeat)");
+			else if (key == "domains") settings.domains = std::max(1, numberOf<int>(key, value));
+			else if (key == "threads") settings.threads = std::max(1, numberOf<int>(key, value));
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, domains, threads, history, repeat)");
 		}
+		if (settings.domains > 1) assignSlabs(problem, settings);
 		Report                rep;
 		double                seconds = 0;
 		std::vector<BodyDofs> bodies;
