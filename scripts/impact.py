@@ -60,7 +60,8 @@ add("--warm-start-order", type=int, default=D.warm_start_order, choices=(1, 2),
     help="warm start from the last step's impulses (1) or extrapolated from the last two steps (2) (default %(default)s)")
 add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "random"), help="NLGS sweep order (default %(default)s)")
 add("--domains", type=int, default=D.domains,
-    help="NLGS: bodies split into this many slabs swept side by side (results depend on it, not on threads) (default %(default)s)")
+    help="NLGS: bodies split into this many slabs, the even ones swept side by side, then the odd ones; 4 for two "
+         "threads (results depend on it, not on threads) (default %(default)s)")
 add("--threads", type=int, default=D.threads, help="threads solving the domains; 0: yade -jN (default %(default)s)")
 add("--rigid-after", type=float, default=D.rigid_after,
     help="a fragment whose cells saw no failure for this long [s] moves as one rigid body (default: never; counted in "

@@ -52,7 +52,7 @@ class ImpactSettings:
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
     velocities, or 'nlgs'), tol (both), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
     laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
-    sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies swept side by side; results depend on
+    sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies, the even ones swept side by side, then the odd ones: 4 for two threads; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), anderson_restart (>= 1: the growth of a sweep's measure over the last one that drops Anderson's memory,
     MoreauJeanSolver.andersonRestart), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
