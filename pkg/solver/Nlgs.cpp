@@ -241,6 +241,14 @@ namespace solver {
 			return { change, size };
 		}
 
+		// work(k) for k in [0, n) on up to `threads` threads, in static blocks, where n reaches `least` (below it a
+		// parallel region costs more than it saves: the vectors of 1,500 points take microseconds)
+		template <class Work> void forEach(size_t n, int threads, Work work, size_t least = 4096)
+		{
+#pragma omp parallel for num_threads(std::max(1, threads)) schedule(static) if (threads > 1 && n >= least)
+			for (long k = 0; k < long(n); ++k) work(size_t(k));
+		}
+
 		// Four partial sums per dot product: YADE builds Eigen unvectorised, and its dot is then one serial chain of
 		// additions, latency-bound.  Lanes accumulate x[k]·y[k] at k mod 4, the last n mod 4 terms go to lane 0.
 		struct DotLanes {
@@ -318,25 +326,25 @@ namespace solver {
 				const double* __restrict xk = x.data();
 				// lanes of chunk c for column j: row[c m + j], rhsLanes[c m + j]; unchunked, one chunk of n
 				const Eigen::Index span   = chunked ? chunk : std::max<Eigen::Index>(n, 1);
-				const long         chunks = long((n + span - 1) / span);
-				std::vector<DotLanes> row(size_t(chunks) * m), rhsLanes(size_t(chunks) * m);
-				auto firstPass = [&](long c) {
-					for (Eigen::Index begin = c * span; begin < std::min(n, (c + 1) * span); begin += block) {
+				const size_t       chunks = size_t((n + span - 1) / span);
+				std::vector<DotLanes> row(chunks * m), rhsLanes(chunks * m);
+				auto firstPass = [&](size_t c) {
+					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block) {
 						const Eigen::Index end = std::min(n, begin + block);
 						newColumns(gk + begin, xk + begin, fs + begin, gs + begin, dFs + begin, dGs + begin, end - begin);
 						for (size_t j = 0; j < m; ++j) {
-							row[size_t(c) * m + j].add(dFs, dF[j].data(), begin, end);
-							rhsLanes[size_t(c) * m + j].add(dF[j].data(), fs, begin, end);
+							row[c * m + j].add(dFs, dF[j].data(), begin, end);
+							rhsLanes[c * m + j].add(dF[j].data(), fs, begin, end);
 						}
 					}
 				};
-				forChunks(chunks, firstPass);
+				forEach(chunks, threads, firstPass, 4);
 				Eigen::VectorXd rhs(m);
 				for (size_t j = 0; j < m; ++j) {
 					double rowSum = 0, rhsSum = 0;
-					for (long c = 0; c < chunks; ++c) {
-						rowSum += row[size_t(c) * m + j].sum();
-						rhsSum += rhsLanes[size_t(c) * m + j].sum();
+					for (size_t c = 0; c < chunks; ++c) {
+						rowSum += row[c * m + j].sum();
+						rhsSum += rhsLanes[c * m + j].sum();
 					}
 					gram(slot, j) = gram(j, slot) = rowSum;
 					rhs[Eigen::Index(j)]          = rhsSum;
@@ -350,8 +358,8 @@ namespace solver {
 				}
 				// the other pass: out = g - Σ γ_j ΔG_j, the terms subtracted in j's order
 				double* __restrict o = out.data();
-				forChunks(chunks, [&](long c) {
-					for (Eigen::Index begin = c * span; begin < std::min(n, (c + 1) * span); begin += block) {
+				forEach(chunks, threads, [&](size_t c) {
+					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block) {
 						const Eigen::Index end = std::min(n, begin + block);
 						for (Eigen::Index k = begin; k < end; ++k) o[k] = gk[k];
 						for (size_t j = 0; j < m; ++j) {
@@ -360,7 +368,7 @@ namespace solver {
 							for (Eigen::Index k = begin; k < end; ++k) o[k] -= cj * d[k];
 						}
 					}
-				});
+				}, 4);
 				for (size_t j = 0; j < m; ++j) velocitiesOut -= gamma[Eigen::Index(j)] * dV[j];
 			}
 			void restart()
@@ -381,11 +389,6 @@ namespace solver {
 					dG[k]          = g[k] - lastG[k];
 					lastG[k]       = g[k];
 				}
-			}
-			template <class Work> void forChunks(long chunks, Work work) const
-			{
-#pragma omp parallel for num_threads(std::min<long>(threads, chunks)) schedule(static) if (threads > 1 && chunks >= 4)
-				for (long c = 0; c < chunks; ++c) work(c);
 			}
 			static constexpr Eigen::Index block = 256; // doubles: 2 KB of each of the m + 6 vectors a pass reads, within a 32 KB L1
 			static constexpr Eigen::Index chunk = 8 * block;
@@ -440,14 +443,6 @@ namespace solver {
 					for (size_t i = 0; i < points.size(); ++i) points[i] = sorted[slot[i]];
 			}
 		};
-
-		// work(k) for k in [0, n) on up to `threads` threads, in static blocks, where n reaches `least` (below it a
-		// parallel region costs more than it saves: the vectors of 1,500 points take microseconds)
-		template <class Work> void forEach(size_t n, int threads, Work work, size_t least = 4096)
-		{
-#pragma omp parallel for num_threads(std::max(1, threads)) schedule(static) if (threads > 1 && n >= least)
-			for (long k = 0; k < long(n); ++k) work(size_t(k));
-		}
 
 		void gather(SweepLayout& points, size_t n, Eigen::VectorXd& x, int threads)
 		{
