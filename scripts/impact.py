@@ -89,6 +89,9 @@ add("--compression-passes", type=int, default=D.compression_passes,
 add("--velocity-floor", type=float,
     help="NLGS and Newton: least reference velocity of a point in the convergence measures [m/s], >= 0 (default 0.1 * "
          "velocity: the steps after the fracture are solved to tol times it, not to tol times their own small velocities)")
+add("--flight-tol", type=float, default=D.flight_tol,
+    help="tolerance of the steps in which nothing touches anything (the particle or its fragments in flight), if larger "
+         "than --tol; 0: --tol (default %(default)s)")
 add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
 add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")
 add("--window", type=float, help="window of the end criterion [s] (default D/v)")
@@ -132,7 +135,7 @@ settings = ImpactSettings(
     en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_intact=args.rigid_intact, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
-    check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor,
+    check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)
 try:

@@ -64,9 +64,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		compressionPasses = lastValid.compressionPasses;
 		velocityFloor     = lastValid.velocityFloor;
 		andersonRestart   = lastValid.andersonRestart;
+		flightTolerance   = lastValid.flightTolerance;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance };
 }
 
 void MoreauJeanSolver::validate() const
@@ -81,6 +82,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.warmStartOrder", warmStartOrder, Range { 1, 2, false, false }, "order of the warm start");
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
+	bcm::requireInRange("MoreauJeanSolver.flightTolerance", flightTolerance, Range::nonNegative(), "tolerance of steps without cohesionless points (0: tolerance)");
 	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
 	bcm::requireInRange("MoreauJeanSolver.andersonRestart", andersonRestart, Range { 1, std::numeric_limits<double>::infinity(), false, true }, "growth of the measure that restarts Anderson's memory");
 	if (solver != "newton" && solver != "nlgs")
@@ -628,7 +630,8 @@ void MoreauJeanSolver::action()
 
 		// ---------------------------------------------------------------- NLGS
 		bcm::solver::Settings set;
-		set.tolerance  = tolerance;
+		const Real stepTolerance = hasContactPoint ? tolerance : std::max(tolerance, flightTolerance);
+		set.tolerance  = stepTolerance;
 		set.maxSweeps  = maxSweeps;
 		set.relaxation = relaxation;
 		set.andersonDepth = andersonDepth;
@@ -689,7 +692,7 @@ void MoreauJeanSolver::action()
 		if (solver == "newton") {
 			if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
 			bcm::solver::NewtonSettings ns;
-			ns.tolerance = tolerance;
+			ns.tolerance = stepTolerance;
 			// The smallest velocity a step has to resolve: what gravity adds in one step (resting contacts correct
 			// exactly that), else the NLGS floor.  Below it the residual would be judged against round-off: an
 			// intact fragment in flight has zero free relative velocities at its points.

@@ -54,9 +54,9 @@ private:
 		int         maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter;
 		Real        rigidWakeSpeed;
 		int         compressionPasses;
-		Real        velocityFloor, andersonRestart;
+		Real        velocityFloor, andersonRestart, flightTolerance;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
@@ -103,6 +103,7 @@ public:
 		((Real, theta, 0.5, Attr::triggerPostLoad, "θ of the position update x⁺ = x⁻ + h[(1-θ)v⁻ + θv⁺], in (0, 1]."))
 		((std::string, solver, "nlgs", Attr::triggerPostLoad, "Solver of each step's contact problem: 'nlgs' (nonlinear Gauss–Seidel) or 'newton' (proximal point + semismooth Newton in body velocities, sparse Cholesky; on a step where it does not converge within :yref:`maxIterations<MoreauJeanSolver.maxIterations>`, NLGS solves the step from the same warm start)."))
 		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "Solver tolerance, > 0: for 'newton' on the RMS natural residual of the laws relative to the RMS free relative velocity; for 'nlgs' on the measure chosen by :yref:`convergence<MoreauJeanSolver.convergence>`."))
+		((Real, flightTolerance, 0, Attr::triggerPostLoad, "[-], >= 0: the tolerance of a step whose problem has no cohesionless point — nothing touches anything but through intact interfaces: an intact particle or its fragments in flight — if larger than :yref:`tolerance<MoreauJeanSolver.tolerance>`. Such a step's free relative velocities are the flying mechanism's own, far below the velocity floor, and NLGS spends its sweeps hovering at the tolerance (docs/benchmarks.md, 'A tolerance for steps in flight'). 0 (default): :yref:`tolerance<MoreauJeanSolver.tolerance>` in every step."))
 		((Real, velocityFloor, 0, Attr::triggerPostLoad, "[m/s], >= 0: the least reference velocity of a point in the convergence measures (added in quadrature to its free relative velocity), so that a step whose free relative velocities are small against the scene's velocity scale (fragments resting or in flight after an impact) is solved to tolerance·velocityFloor, not to a tolerance relative to its own tiny velocities, which NLGS only reaches through a slow mode that hardly changes the solution (docs/benchmarks.md, 'A velocity floor in the convergence measures'). 0 (default): no floor (only round-off guards); impact.py sets 0.1 × the impact velocity."))
 		((int, maxIterations, 30, Attr::triggerPostLoad, "'newton': largest number of Newton iterations per step (over all proximal iterations), >= 1; beyond it NLGS solves the step."))
 		((Real, newtonRho, 1e4, Attr::triggerPostLoad, "'newton': proximal step of each point in units of its compliance, ρ_α = newtonRho / W_α,nn, > 0. Larger: fewer proximal iterations, stiffer Newton systems."))

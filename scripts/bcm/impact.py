@@ -58,7 +58,8 @@ class ImpactSettings:
     MoreauJeanSolver.andersonRestart), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
     carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), velocity_floor [m/s] (None:
     VELOCITY_FLOOR × velocity; the least reference velocity of a point in the convergence measures,
-    MoreauJeanSolver.velocityFloor: the steps after the fracture are then solved to tol times it; both solvers), rigid_after [s] (None or 0: never; else a fragment
+    MoreauJeanSolver.velocityFloor: the steps after the fracture are then solved to tol times it; both solvers), flight_tol (the tolerance of
+    the steps in which nothing touches anything, the particle or its fragments in flight, if above tol; 0: tol; MoreauJeanSolver.flightTolerance), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
     [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
@@ -109,6 +110,7 @@ class ImpactSettings:
     check_every: int = 1
     compression_passes: int = 0
     velocity_floor: float = None
+    flight_tol: float = 0.0
     rigid_after: float = None
     rigid_wake_speed: float = None
     rigid_intact: bool = True
@@ -172,6 +174,7 @@ class ImpactSettings:
         c.compression_passes = checks.integer("compression_passes", c.compression_passes, 0, 100)
         c.velocity_floor = (VELOCITY_FLOOR * c.velocity if c.velocity_floor is None
                             else checks.non_negative("velocity_floor", c.velocity_floor))
+        c.flight_tol = checks.non_negative("flight_tol", c.flight_tol)
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
@@ -243,7 +246,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, theta=s.theta,
+                              andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                               rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
                               flight_sweeps=s.flight_sweeps)

@@ -790,6 +790,7 @@ class SolverSettings(unittest.TestCase):
                                   ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,"),
                                   ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)"), ("compressionPasses", -1, "[0, 100]"),
                                   ("compressionPasses", 101, "[0, 100]"), ("velocityFloor", -0.1, "[0, inf)"),
+                                  ("flightTolerance", -1e-3, "[0, inf)"),
                                   ("andersonRestart", 0.99, "[1, inf)")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
@@ -821,6 +822,61 @@ class SolverSettings(unittest.TestCase):
         self.assertGreater(solver().unconvergedSteps, 0)
         self.assertFalse(solver().converged)
         self.assertEqual(solver().sweeps, 2)
+
+
+class FlightTolerance(unittest.TestCase):
+    """MoreauJeanSolver.flightTolerance: the tolerance of the steps whose problem has no cohesionless point."""
+
+    def run_spinning(self, flight_tolerance, steps=30):
+        # an intact 10-cell particle spinning in free flight, solved on its cells (no rigid check): its interfaces
+        # carry the cells' centripetal impulses, and nothing else touches
+        O.reset()
+        p = bcm.build_particle(n_cells=10, seed=1)
+        cells = [O.bodies[i] for i in p.cell_ids]
+        mass = sum(b.state.mass for b in cells)
+        centre = sum((b.state.mass * b.state.pos for b in cells), Vector3.Zero) / mass
+        w = Vector3(2e3, -1e3, 3e3)
+        for b in cells:
+            b.state.angVel = w
+            b.state.vel = w.cross(b.state.pos - centre)
+        O.engines = bcm.scene.engines(gravity=(0, 0, 0), tolerance=1e-6, max_sweeps=5000, rigidIntact=False, velocityFloor=0.1,
+                                      flightTolerance=flight_tolerance)
+        O.dt = 2e-7
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        P0 = sum((b.state.mass * b.state.vel for b in cells), Vector3.Zero)
+        sweeps = 0
+        for _ in range(steps):
+            O.step()
+            self.assertEqual(solver().nClosed + solver().nOpen, 0)  # nothing touches: every step is in flight
+            sweeps += solver().sweeps
+        P = sum((b.state.mass * b.state.vel for b in cells), Vector3.Zero)
+        return sweeps, P0, P, bcm.scene.energy_budget(KE0)
+
+    def test_steps_in_flight_are_solved_to_the_flight_tolerance(self):
+        tight, P0, P, budget = self.run_spinning(0.0)
+        loose, P0l, Pl, budgetl = self.run_spinning(1e-3)
+        self.assertLess(loose, tight / 2)  # 1e-3 instead of 1e-6: far fewer sweeps
+        for b in (budget, budgetl):
+            self.assertLess(b["closure_error"], 1e-9, b)
+        # the interfaces' impulses are internal: a loose solve still conserves the momentum
+        self.assertLess((Pl - P0l).norm(), 1e-12 * P0l.norm() + 1e-18)
+        # and the motion differs from the tight solve's within what the tolerance allows
+        self.assertAlmostEqual(budgetl["kinetic"] / budget["kinetic"], 1.0, delta=1e-4)
+
+    def test_steps_that_touch_keep_the_tolerance(self):
+        def land(flight_tolerance):
+            O.reset()
+            p = bcm.build_particle(n_cells=10, seed=1)
+            bcm.scene.place_above_plane(p, gap=0.0, velocity=(0, 0, -1.0))
+            bcm.scene.add_plane(0.0)
+            O.engines = bcm.scene.engines(tolerance=1e-6, rigidIntact=False, flightTolerance=flight_tolerance)
+            O.dt = 2e-7
+            for _ in range(10):
+                O.step()
+                self.assertGreater(solver().nClosed + solver().nOpen, 0)
+            return [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) for i in p.cell_ids]
+        self.assertEqual(land(0.0), land(1e-2))  # the same bits: every step has a contact
 
 
 class FlightSteps(unittest.TestCase):
