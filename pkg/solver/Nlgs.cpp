@@ -472,6 +472,25 @@ namespace solver {
 		}
 	}
 
+	std::vector<int> slabsByHeight(const std::vector<double>& height, const std::vector<double>& weight, int domains)
+	{
+		std::vector<std::pair<double, int>> stacked;
+		double                              total = 0;
+		for (size_t i = 0; i < weight.size(); ++i)
+			if (weight[i] > 0) {
+				stacked.push_back({ height[i], int(i) });
+				total += weight[i];
+			}
+		std::sort(stacked.begin(), stacked.end());
+		std::vector<int> slab(weight.size(), -1);
+		double           below = 0;
+		for (const auto& [h, i] : stacked) {
+			slab[size_t(i)] = std::min(domains - 1, int(domains * (below + 0.5 * weight[size_t(i)]) / total));
+			below += weight[size_t(i)];
+		}
+		return slab;
+	}
+
 	Report solve(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings)
 	{
 		Report rep;

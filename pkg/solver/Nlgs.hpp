@@ -70,6 +70,12 @@ namespace solver {
 		int              threads = 1;
 	};
 
+	// Settings::bodyDomain for sweeps in domains: the bodies of positive weight stacked by height (ties by index) and cut into
+	// `domains` slabs of equal total weight, each body in the slab where the middle of its weight falls; -1 for the others.
+	// The engine weighs a body by its points (half a point for each side of one) at its centre's height along -gravity; a
+	// replay, which keeps no positions, by the same weights at its points' mean place in the sweep's base order.
+	std::vector<int> slabsByHeight(const std::vector<double>& height, const std::vector<double>& weight, int domains);
+
 	// Applies the points' current impulses (warm start) and iterates to convergence.
 	Report solve(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings);
 

@@ -65,22 +65,21 @@ static std::uint64_t fingerprint(const std::vector<BodyDofs>& bodies, const std:
 }
 
 // Domains for a replay: the file keeps no positions, so the moving bodies are stacked by the mean place of their points in
-// the sweep's base order (from the supports up, as the engine sorts them) and cut into slabs of equal numbers of bodies.
+// the sweep's base order (from the supports up, as the engine sorts them) and cut as the engine cuts them (slabsByHeight).
 void assignSlabs(const Problem& problem, Settings& settings)
 {
-	std::vector<double> place(problem.bodies.size(), 0), count(problem.bodies.size(), 0);
+	std::vector<double> place(problem.bodies.size(), 0), weight(problem.bodies.size(), 0);
 	const std::vector<size_t>& order = settings.baseOrder;
 	for (size_t k = 0; k < order.size(); ++k)
 		for (int body : { problem.points[order[k]].a, problem.points[order[k]].b }) {
 			place[size_t(body)] += double(k);
-			count[size_t(body)] += 1;
+			weight[size_t(body)] += 0.5;
 		}
-	std::vector<std::pair<double, size_t>> moving;
-	for (size_t i = 0; i < problem.bodies.size(); ++i)
-		if (!problem.bodies[i].fixed && count[i] > 0) moving.push_back({ place[i] / count[i], i });
-	std::sort(moving.begin(), moving.end());
-	settings.bodyDomain.assign(problem.bodies.size(), -1);
-	for (size_t k = 0; k < moving.size(); ++k) settings.bodyDomain[moving[k].second] = int(size_t(settings.domains) * k / moving.size());
+	for (size_t i = 0; i < problem.bodies.size(); ++i) {
+		if (problem.bodies[i].fixed) weight[i] = 0;
+		else if (weight[i] > 0) place[i] /= 2 * weight[i];
+	}
+	settings.bodyDomain = slabsByHeight(place, weight, settings.domains);
 }
 
 int main(int argc, char** argv)

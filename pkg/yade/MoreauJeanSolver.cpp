@@ -655,25 +655,16 @@ void MoreauJeanSolver::action()
 		const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
 		if (domains > 1) {
 			// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
-			std::vector<Real> weight(dofs.size(), 0);
+			std::vector<double> weight(dofs.size(), 0), height(dofs.size(), 0);
 			for (const Point& p : points) {
 				weight[p.a] += 0.5;
 				weight[p.b] += 0.5;
 			}
-			std::vector<std::pair<Real, int>> moving;
-			Real                              total = 0;
-			for (size_t i = 0; i < dofs.size(); ++i)
-				if (!dofs[i].fixed && weight[i] > 0) {
-					moving.push_back({ centreOf(int(i)).dot(up), int(i) });
-					total += weight[i];
-				}
-			std::sort(moving.begin(), moving.end());
-			set.bodyDomain.assign(dofs.size(), -1);
-			Real below = 0;
-			for (const auto& [height, id] : moving) {
-				set.bodyDomain[id] = std::min(domains - 1, int(domains * (below + 0.5 * weight[id]) / total));
-				below += weight[id];
+			for (size_t i = 0; i < dofs.size(); ++i) {
+				if (dofs[i].fixed) weight[i] = 0;
+				else if (weight[i] > 0) height[i] = centreOf(int(i)).dot(up);
 			}
+			set.bodyDomain = bcm::solver::slabsByHeight(height, weight, domains);
 			set.domains = domains;
 			set.threads = threads > 0 ? threads : availableThreads();
 		}

@@ -504,6 +504,18 @@ TEST(Solvers, DomainsGiveBitIdenticalResultsOnOneAndTwoThreads)
 // Points of consecutive interfaces that share no moving body are updated in pairs: the same updates, commuted where they
 // are independent, so the same iterate to the last bit, in the stored order or a jumbled one, with the points copied
 // into sweep order or not, with their memory requested ahead or not.
+TEST(Solvers, SlabsByHeightCutEqualWeightsFromTheBottomUp)
+{
+	// heights 3, 1, 2, 0, 5 (the last has no weight: a fixed body, or one without points), weights 1, 1, 1, 1, 0:
+	// stacked 3, 1, 2, 0, the middles of their weights at 0.5, 1.5, 2.5, 3.5 of 4 -> slabs 0, 0, 1, 1 of two
+	EXPECT_EQ(slabsByHeight({ 3, 1, 2, 0, 5 }, { 1, 1, 1, 1, 0 }, 2), (std::vector<int> { 1, 0, 1, 0, -1 }));
+	// a heavy body takes a slab of its own: weights 1, 6, 1 stacked in that order, middles at 0.5, 4, 7.5 of 8 of three
+	EXPECT_EQ(slabsByHeight({ 0, 1, 2 }, { 1, 6, 1 }, 3), (std::vector<int> { 0, 1, 2 }));
+	// equal heights are stacked by index; one domain puts every weighted body in slab 0
+	EXPECT_EQ(slabsByHeight({ 1, 1, 1, 1 }, { 1, 1, 1, 1 }, 4), (std::vector<int> { 0, 1, 2, 3 }));
+	EXPECT_EQ(slabsByHeight({ 2, 1 }, { 1, 0.5 }, 1), (std::vector<int> { 0, 0 }));
+}
+
 TEST(Solvers, PairedUpdatesGiveTheSameBitsAsOneAtATime)
 {
 	const Scene base = clusterOnGround(1.0, 0.05, true);
