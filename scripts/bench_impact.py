@@ -45,6 +45,8 @@ CONFIGS = {
     "flight10any": ({"flight_steps": 10, "flight_sweeps": 10**9}, "10 dt, and a long step however many sweeps it takes does not end the flight"),
     "flight10s50": ({"flight_steps": 10, "flight_sweeps": 50}, "10 dt, a long step above 50 sweeps ends the flight"),
     "flight10s200": ({"flight_steps": 10, "flight_sweeps": 200}, "10 dt, a long step above 200 sweeps ends the flight"),
+    "nlgsonly": ({"newton_after": 0}, "NLGS alone: no step handed to Newton (the default until 2026-12-22)"),
+    "newton300": ({"newton_after": 300}, "a step still unsolved after 300 NLGS sweeps goes to Newton from NLGS's iterate (default: 1000)"),
     "flighttol3": ({"flight_tol": 1e-3}, "steps in which nothing touches solved to tol 1e-3 (MoreauJeanSolver.flightTolerance)"),
     "flighttol2": ({"flight_tol": 1e-2}, "the same, 1e-2"),
     "nofloor": ({"velocity_floor": 0.0}, "no velocity floor in the convergence measures: every step solved to tol times its own "

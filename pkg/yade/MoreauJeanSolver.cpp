@@ -65,9 +65,11 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		velocityFloor     = lastValid.velocityFloor;
 		andersonRestart   = lastValid.andersonRestart;
 		flightTolerance   = lastValid.flightTolerance;
+		newtonAfter       = lastValid.newtonAfter;
+		newtonMaxBodies   = lastValid.newtonMaxBodies;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies };
 }
 
 void MoreauJeanSolver::validate() const
@@ -82,6 +84,8 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.warmStartOrder", warmStartOrder, Range { 1, 2, false, false }, "order of the warm start");
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
+	bcm::requireInRange("MoreauJeanSolver.newtonAfter", newtonAfter, Range { 0, 1e9, false, false }, "NLGS sweeps before Newton takes an unsolved step over (0: never)");
+	bcm::requireInRange("MoreauJeanSolver.newtonMaxBodies", newtonMaxBodies, Range { 1, 1e9, false, false }, "largest cluster Newton takes over");
 	bcm::requireInRange("MoreauJeanSolver.flightTolerance", flightTolerance, Range::nonNegative(), "tolerance of steps without cohesionless points (0: tolerance)");
 	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
 	bcm::requireInRange("MoreauJeanSolver.andersonRestart", andersonRestart, Range { 1, std::numeric_limits<double>::infinity(), false, true }, "growth of the measure that restarts Anderson's memory");
@@ -364,6 +368,53 @@ namespace {
 		order.resize(n);
 		std::iota(order.begin(), order.end(), 0);
 		std::sort(order.begin(), order.end(), below);
+	}
+
+	// The most moving bodies joined into one cluster by the problem's points (fixed bodies join nothing).
+	int largestCluster(const std::vector<Point>& points, const std::vector<BodyDofs>& dofs)
+	{
+		bcm::DisjointSets sets(dofs.size());
+		for (const Point& p : points)
+			if (!dofs[size_t(p.a)].fixed && !dofs[size_t(p.b)].fixed) sets.unite(p.a, p.b);
+		std::vector<int> size(dofs.size(), 0);
+		int              largest = 0;
+		for (size_t i = 0; i < dofs.size(); ++i)
+			if (!dofs[i].fixed) largest = std::max(largest, ++size[size_t(sets.find(int(i)))]);
+		return largest;
+	}
+
+	// newtonAfter: NLGS up to that many sweeps, then Newton from its iterate, then, if Newton does not converge, NLGS from
+	// the same iterate for the sweeps left.  Returns the NLGS report (both parts' sweeps; converged and residual those of
+	// the step's final solve), Newton's in newtonReport; counts the steps handed over and those Newton solved.
+	bcm::solver::Report nlgsThenNewton(std::vector<BodyDofs>& dofs, std::vector<Point>& points, const bcm::solver::Settings& set, int newtonAfter,
+	                                   const bcm::solver::NewtonSettings& ns, std::shared_ptr<bcm::solver::ProximalNewton>& newton,
+	                                   bcm::solver::Report& newtonReport, long& handed, long& solved)
+	{
+		const std::vector<BodyDofs> free  = dofs;
+		bcm::solver::Settings       first = set;
+		first.maxSweeps                   = newtonAfter;
+		bcm::solver::Report nlgs          = bcm::solver::solve(dofs, points, first);
+		if (nlgs.converged) return nlgs;
+		++handed;
+		if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
+		std::vector<Vector3r> iterate(points.size());
+		for (size_t k = 0; k < points.size(); ++k) iterate[k] = points[k].r;
+		dofs         = free;
+		newtonReport = newton->solve(dofs, points, ns);
+		if (newtonReport.converged) {
+			++solved;
+			nlgs.converged = true;
+			nlgs.residual  = newtonReport.residual;
+			return nlgs;
+		}
+		for (size_t k = 0; k < points.size(); ++k) points[k].r = iterate[k];
+		dofs                       = free;
+		bcm::solver::Settings rest = set;
+		rest.maxSweeps             = set.maxSweeps - nlgs.sweeps;
+		bcm::solver::Report finish = bcm::solver::solve(dofs, points, rest);
+		finish.sweeps += nlgs.sweeps;
+		finish.updates += nlgs.updates;
+		return finish;
 	}
 
 	// The stored impulses of the points with these keys, in their order; empty if one of them has none.
@@ -680,16 +731,16 @@ void MoreauJeanSolver::action()
 		setupTime += std::chrono::duration<double>(t0 - setupStart).count();
 		bcm::solver::Report rep, fallback;
 		bool                fellBack = false;
+		bcm::solver::NewtonSettings ns;
+		ns.tolerance = stepTolerance;
+		// The smallest velocity a step has to resolve: what gravity adds in one step (resting contacts correct
+		// exactly that), else the NLGS floor.  Below it the residual would be judged against round-off: an
+		// intact fragment in flight has zero free relative velocities at its points.
+		ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
+		ns.rho           = newtonRho;
+		ns.maxIterations = maxIterations;
 		if (solver == "newton") {
 			if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
-			bcm::solver::NewtonSettings ns;
-			ns.tolerance = stepTolerance;
-			// The smallest velocity a step has to resolve: what gravity adds in one step (resting contacts correct
-			// exactly that), else the NLGS floor.  Below it the residual would be judged against round-off: an
-			// intact fragment in flight has zero free relative velocities at its points.
-			ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
-			ns.rho           = newtonRho;
-			ns.maxIterations = maxIterations;
 			const std::vector<BodyDofs> free      = dofs;
 			std::vector<Vec3>           warmStart(points.size());
 			for (size_t k = 0; k < points.size(); ++k) warmStart[k] = points[k].r;
@@ -703,7 +754,9 @@ void MoreauJeanSolver::action()
 		} else {
 			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
 			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
-			fallback = bcm::solver::solve(dofs, points, set);
+			const bool handOver = newtonAfter > 0 && newtonAfter < set.maxSweeps && largestCluster(points, dofs) <= newtonMaxBodies;
+			if (!handOver) fallback = bcm::solver::solve(dofs, points, set);
+			else fallback = nlgsThenNewton(dofs, points, set, newtonAfter, ns, newton, rep, newtonSteps, newtonSolvedSteps);
 			if (!dumpFile.empty() && fallback.sweeps > dumpSweepsAbove) bcm::solver::writeProblem(dumpFile + "." + std::to_string(scene->iter), before);
 		}
 		solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

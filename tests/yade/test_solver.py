@@ -790,7 +790,7 @@ class SolverSettings(unittest.TestCase):
                                   ("warmStartOrder", 0, "[1, 2]"), ("domains", 0, "[1,"), ("threads", -1, "[0,"),
                                   ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)"), ("compressionPasses", -1, "[0, 100]"),
                                   ("compressionPasses", 101, "[0, 100]"), ("velocityFloor", -0.1, "[0, inf)"),
-                                  ("flightTolerance", -1e-3, "[0, inf)"),
+                                  ("flightTolerance", -1e-3, "[0, inf)"), ("newtonAfter", -1, "[0,"), ("newtonMaxBodies", 0, "[1,"),
                                   ("andersonRestart", 0.99, "[1, inf)")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
@@ -822,6 +822,37 @@ class SolverSettings(unittest.TestCase):
         self.assertGreater(solver().unconvergedSteps, 0)
         self.assertFalse(solver().converged)
         self.assertEqual(solver().sweeps, 2)
+
+
+class NlgsThenNewton(unittest.TestCase):
+    """MoreauJeanSolver.newtonAfter: steps NLGS leaves unsolved after that many sweeps go to Newton from its iterate."""
+
+    def drop(self, **options):
+        O.reset()
+        p = bcm.build_particle(n_cells=30, seed=1, orientation="random")
+        bcm.scene.place_above_plane(p, gap=1e-7, velocity=(0, 0, -6.0))
+        bcm.scene.add_plane(0.0)
+        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=400, **options)
+        O.dt = 2e-7
+        O.trackEnergy = True
+        KE0 = bcm.scene.kinetic_energy()
+        for _ in range(30):
+            O.step()
+        return bcm.scene.energy_budget(KE0)
+
+    def test_hard_steps_are_solved_by_newton_from_the_nlgs_iterate(self):
+        self.drop()
+        plain = solver().unconvergedSteps
+        self.assertGreater(plain, 0)  # NLGS alone leaves steps at its 400-sweep cap here
+        budget = self.drop(newtonAfter=100)
+        self.assertGreater(solver().newtonSteps, 0)
+        self.assertGreater(solver().newtonSolvedSteps, 0)
+        self.assertLess(solver().unconvergedSteps, plain)
+        self.assertLess(budget["closure_error"], 1e-9, budget)
+
+    def test_a_cluster_above_newton_max_bodies_stays_with_nlgs(self):
+        self.drop(newtonAfter=100, newtonMaxBodies=10)  # 30 cells in one cluster
+        self.assertEqual(solver().newtonSteps, 0)
 
 
 class FlightTolerance(unittest.TestCase):
