@@ -29,6 +29,19 @@ def world_inertia(b):
     return R * Matrix3(I[0], 0, 0, 0, I[1], 0, 0, 0, I[2]) * R.transpose()
 
 
+def drop_particle(n_cells, seed, velocity, gap, **engine_options):
+    """A particle of n_cells cells just above the plane and falling at `velocity`, the engines set with these options,
+    energies tracked: the particle and its kinetic energy at the start."""
+    O.reset()
+    p = bcm.build_particle(n_cells=n_cells, seed=seed, orientation="random")
+    bcm.scene.place_above_plane(p, gap=gap, velocity=(0, 0, -velocity))
+    bcm.scene.add_plane(0.0)
+    O.engines = bcm.scene.engines(**engine_options)
+    O.dt = 2e-7
+    O.trackEnergy = True
+    return p, bcm.scene.kinetic_energy()
+
+
 class OnThePlane(unittest.TestCase):
     a = 1e-3
 
@@ -468,14 +481,7 @@ class RigidFragments(unittest.TestCase):
     """Fragments moving as one rigid body once their cells have seen no failure for rigidAfter steps."""
 
     def shatter(self, steps, after_step=None, **solver_options):
-        O.reset()
-        p = bcm.build_particle(n_cells=30, seed=2, orientation="random")
-        bcm.scene.place_above_plane(p, gap=1e-6, velocity=(0, 0, -20.0))
-        bcm.scene.add_plane(0.0)
-        O.engines = bcm.scene.engines(tolerance=1e-4, max_sweeps=3000, **solver_options)
-        O.dt = 2e-7
-        O.trackEnergy = True
-        KE0 = bcm.scene.kinetic_energy()
+        p, KE0 = drop_particle(30, 2, 20.0, 1e-6, tolerance=1e-4, max_sweeps=3000, **solver_options)
         history = []
         for _ in range(steps):
             O.step()
@@ -828,14 +834,7 @@ class NlgsThenNewton(unittest.TestCase):
     """MoreauJeanSolver.newtonAfter: steps NLGS leaves unsolved after that many sweeps go to Newton from its iterate."""
 
     def drop(self, **options):
-        O.reset()
-        p = bcm.build_particle(n_cells=30, seed=1, orientation="random")
-        bcm.scene.place_above_plane(p, gap=1e-7, velocity=(0, 0, -6.0))
-        bcm.scene.add_plane(0.0)
-        O.engines = bcm.scene.engines(tolerance=1e-6, max_sweeps=400, **options)
-        O.dt = 2e-7
-        O.trackEnergy = True
-        KE0 = bcm.scene.kinetic_energy()
+        _, KE0 = drop_particle(30, 1, 6.0, 1e-7, tolerance=1e-6, max_sweeps=400, **options)
         for _ in range(30):
             O.step()
         return bcm.scene.energy_budget(KE0)
