@@ -472,6 +472,18 @@ namespace solver {
 		}
 	}
 
+	std::vector<double> slabWeights(const std::vector<Point>& points, const std::vector<BodyDofs>& bodies)
+	{
+		std::vector<double> weight(bodies.size(), 0);
+		for (const Point& p : points) {
+			weight[size_t(p.a)] += 0.5;
+			weight[size_t(p.b)] += 0.5;
+		}
+		for (size_t i = 0; i < bodies.size(); ++i)
+			if (bodies[i].fixed) weight[i] = 0;
+		return weight;
+	}
+
 	std::vector<int> slabsByHeight(const std::vector<double>& height, const std::vector<double>& weight, int domains)
 	{
 		std::vector<std::pair<double, int>> stacked;

@@ -75,6 +75,8 @@ namespace solver {
 	// The engine weighs a body by its points (half a point for each side of one) at its centre's height along -gravity; a
 	// replay, which keeps no positions, by the same weights at its points' mean place in the sweep's base order.
 	std::vector<int> slabsByHeight(const std::vector<double>& height, const std::vector<double>& weight, int domains);
+	// The weights slabsByHeight cuts by: each body's points, half a point for each side of one; 0 for fixed bodies.
+	std::vector<double> slabWeights(const std::vector<Point>& points, const std::vector<BodyDofs>& bodies);
 
 	// Applies the points' current impulses (warm start) and iterates to convergence.
 	Report solve(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings);

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -68,17 +69,17 @@ static std::uint64_t fingerprint(const std::vector<BodyDofs>& bodies, const std:
 // the sweep's base order (from the supports up, as the engine sorts them) and cut as the engine cuts them (slabsByHeight).
 void assignSlabs(const Problem& problem, Settings& settings)
 {
-	std::vector<double> place(problem.bodies.size(), 0), weight(problem.bodies.size(), 0);
-	const std::vector<size_t>& order = settings.baseOrder;
-	for (size_t k = 0; k < order.size(); ++k)
-		for (int body : { problem.points[order[k]].a, problem.points[order[k]].b }) {
-			place[size_t(body)] += double(k);
-			weight[size_t(body)] += 0.5;
-		}
-	for (size_t i = 0; i < problem.bodies.size(); ++i) {
-		if (problem.bodies[i].fixed) weight[i] = 0;
-		else if (weight[i] > 0) place[i] /= 2 * weight[i];
+	const std::vector<double>  weight = slabWeights(problem.points, problem.bodies);
+	std::vector<double>        place(problem.bodies.size(), 0);
+	std::vector<size_t> order = settings.baseOrder; // the sweep's order; empty: as stored
+	if (order.size() != problem.points.size()) {
+		order.resize(problem.points.size());
+		std::iota(order.begin(), order.end(), 0);
 	}
+	for (size_t k = 0; k < order.size(); ++k)
+		for (int body : { problem.points[order[k]].a, problem.points[order[k]].b }) place[size_t(body)] += double(k);
+	for (size_t i = 0; i < problem.bodies.size(); ++i)
+		if (weight[i] > 0) place[i] /= 2 * weight[i]; // a body's points' mean place
 	settings.bodyDomain = slabsByHeight(place, weight, settings.domains);
 }
 

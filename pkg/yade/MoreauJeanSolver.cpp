@@ -383,6 +383,23 @@ namespace {
 		return largest;
 	}
 
+	// Newton from the points' impulses and the free velocities in `dofs`; if it does not converge, NLGS with `set` from
+	// those same impulses, its report in `nlgs`.  Returns whether NLGS solved the step.
+	bool newtonElseNlgs(std::vector<BodyDofs>& dofs, std::vector<Point>& points, const bcm::solver::Settings& set, const bcm::solver::NewtonSettings& ns,
+	                    std::shared_ptr<bcm::solver::ProximalNewton>& newton, bcm::solver::Report& newtonReport, bcm::solver::Report& nlgs)
+	{
+		if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
+		const std::vector<BodyDofs> free = dofs;
+		std::vector<Vector3r>       start(points.size());
+		for (size_t k = 0; k < points.size(); ++k) start[k] = points[k].r;
+		newtonReport = newton->solve(dofs, points, ns);
+		if (newtonReport.converged) return false;
+		for (size_t k = 0; k < points.size(); ++k) points[k].r = start[k]; // slow where Newton is fast, but it always ends admissible
+		dofs = free;
+		nlgs = bcm::solver::solve(dofs, points, set);
+		return true;
+	}
+
 	// newtonAfter: NLGS up to that many sweeps, then Newton from its iterate, then, if Newton does not converge, NLGS from
 	// the same iterate for the sweeps left.  Returns the NLGS report (both parts' sweeps; converged and residual those of
 	// the step's final solve), Newton's in newtonReport; counts the steps handed over and those Newton solved.
@@ -396,22 +413,16 @@ namespace {
 		bcm::solver::Report nlgs          = bcm::solver::solve(dofs, points, first);
 		if (nlgs.converged) return nlgs;
 		++handed;
-		if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
-		std::vector<Vector3r> iterate(points.size());
-		for (size_t k = 0; k < points.size(); ++k) iterate[k] = points[k].r;
-		dofs         = free;
-		newtonReport = newton->solve(dofs, points, ns);
-		if (newtonReport.converged) {
+		dofs                       = free;
+		bcm::solver::Settings rest = set;
+		rest.maxSweeps             = set.maxSweeps - nlgs.sweeps;
+		bcm::solver::Report finish;
+		if (!newtonElseNlgs(dofs, points, rest, ns, newton, newtonReport, finish)) {
 			++solved;
 			nlgs.converged = true;
 			nlgs.residual  = newtonReport.residual;
 			return nlgs;
 		}
-		for (size_t k = 0; k < points.size(); ++k) points[k].r = iterate[k];
-		dofs                       = free;
-		bcm::solver::Settings rest = set;
-		rest.maxSweeps             = set.maxSweeps - nlgs.sweeps;
-		bcm::solver::Report finish = bcm::solver::solve(dofs, points, rest);
 		finish.sweeps += nlgs.sweeps;
 		finish.updates += nlgs.updates;
 		return finish;
@@ -706,15 +717,10 @@ void MoreauJeanSolver::action()
 		const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
 		if (domains > 1) {
 			// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
-			std::vector<double> weight(dofs.size(), 0), height(dofs.size(), 0);
-			for (const Point& p : points) {
-				weight[p.a] += 0.5;
-				weight[p.b] += 0.5;
-			}
-			for (size_t i = 0; i < dofs.size(); ++i) {
-				if (dofs[i].fixed) weight[i] = 0;
-				else if (weight[i] > 0) height[i] = centreOf(int(i)).dot(up);
-			}
+			const std::vector<double> weight = bcm::solver::slabWeights(points, dofs);
+			std::vector<double>       height(dofs.size(), 0);
+			for (size_t i = 0; i < dofs.size(); ++i)
+				if (weight[i] > 0) height[i] = centreOf(int(i)).dot(up);
 			set.bodyDomain = bcm::solver::slabsByHeight(height, weight, domains);
 			set.domains = domains;
 			set.threads = threads > 0 ? threads : availableThreads();
@@ -739,19 +745,8 @@ void MoreauJeanSolver::action()
 		ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
 		ns.rho           = newtonRho;
 		ns.maxIterations = maxIterations;
-		if (solver == "newton") {
-			if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
-			const std::vector<BodyDofs> free      = dofs;
-			std::vector<Vec3>           warmStart(points.size());
-			for (size_t k = 0; k < points.size(); ++k) warmStart[k] = points[k].r;
-			rep = newton->solve(dofs, points, ns);
-			if (!rep.converged) { // NLGS from the same start: slow where Newton is fast, but it always ends admissible
-				for (size_t k = 0; k < points.size(); ++k) points[k].r = warmStart[k];
-				dofs     = free;
-				fallback = bcm::solver::solve(dofs, points, set);
-				fellBack = true;
-			}
-		} else {
+		if (solver == "newton") fellBack = newtonElseNlgs(dofs, points, set, ns, newton, rep, fallback);
+		else {
 			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
 			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
 			const bool handOver = newtonAfter > 0 && newtonAfter < set.maxSweeps && largestCluster(points, dofs) <= newtonMaxBodies;
