@@ -32,8 +32,8 @@ VELOCITY_FLOOR = 0.1
 
 #: newton_after's default: a step NLGS has not solved in this many sweeps goes to the proximal Newton solver from NLGS's
 #: iterate (MoreauJeanSolver.newtonAfter; clusters of at most newtonMaxBodies = 200 cells). Over seven whole impacts at
-#: 1–10 m/s 0.80 of the wall time and 8 unconverged steps instead of 84; in the speed-versus-error study half the
-#: interfaces differing from the tight reference (docs/benchmarks.md, "NLGS, then Newton")
+#: 1–10 m/s 0.80 of the wall time and 8 unconverged steps instead of 84; on the speed-versus-error study's 60 µs of
+#: fracture (no step capped) it buys nothing: 1.14x NLGS alone's time there (docs/benchmarks.md, "NLGS, then Newton")
 NEWTON_AFTER = 1000
 
 #: an intact interface whose peak work came within this fraction of its fracture energy is "marginal" (marginal_interfaces,
