@@ -6,12 +6,18 @@ namespace bcm {
 namespace law {
 
 	DiskOperator::DiskOperator(const Mat2& A)
+	    : inverse(A.inverse())
+	    , vectors(A)
 	{
-		inverse = A.inverse();
+	}
+
+	void DiskOperator::decompose() const
+	{
 		Eigen::SelfAdjointEigenSolver<Mat2> eig;
-		eig.computeDirect(A);
-		values  = eig.eigenvalues();
-		vectors = eig.eigenvectors();
+		eig.computeDirect(vectors);
+		values     = eig.eigenvalues();
+		vectors    = eig.eigenvectors();
+		decomposed = true;
 	}
 
 	CohesiveOperator::CohesiveOperator(const Mat3& W)
@@ -31,6 +37,7 @@ namespace law {
 			return inside;
 		}
 		// S = Q diag(s) Qᵀ; |x(λ)|² = Σ e_i² / (s_i + λ)², e = Qᵀ d
+		if (!S.decomposed) S.decompose();
 		const Vec2& s = S.values;
 		const Vec2  e = S.vectors.transpose() * d;
 		// Halley on the concave, increasing φ(λ) = 1/|x(λ)| - 1/radius (φ(0) < 0 here).  |x(λ)| >= |d|/(s_max + λ): the

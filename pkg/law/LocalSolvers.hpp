@@ -23,11 +23,16 @@ namespace law {
 	// reused by every sweep: W's normal terms, and the two 2×2 matrices a disk minimisation can need —
 	// the Schur complement S = W_tt - W_tn W_ntᵀ/W_nn (normal free) and W_tt (tension cap binding) —
 	// each with its inverse and eigen-decomposition.
+	// The eigen-decomposition is made on the first minimisation whose optimum lies on the circle, not before: a
+	// step's points each use one of their two operators at most, a sticking point neither (the same values when made).
 	struct DiskOperator {
-		Mat2 inverse, vectors;
-		Vec2 values;
+		Mat2 inverse;
+		mutable Mat2 vectors;            // A itself until decomposed
+		mutable Vec2 values;
+		mutable bool decomposed = false;
 		DiskOperator() = default;
 		explicit DiskOperator(const Mat2& A);
+		void decompose() const;
 	};
 	struct CohesiveOperator {
 		double       Wnn = 1;
