@@ -95,6 +95,9 @@ add("--flight-tol", type=float, default=D.flight_tol,
 add("--newton-after", type=int, default=D.newton_after,
     help="nlgs: a step still unsolved after this many sweeps goes to the proximal Newton solver, started from NLGS's "
          "iterate (at most --max-iterations), and back to NLGS if Newton does not converge; 0: never (default %(default)s)")
+add("--delassus-every", type=int, default=D.delassus_every,
+    help="steps an intact interface's points keep their Delassus blocks before computing them again, >= 1 (1: every "
+         "step; default %(default)s): the law's solution does not depend on the block its local solves use")
 add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
 add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")
 add("--window", type=float, help="window of the end criterion [s] (default D/v)")
@@ -138,7 +141,7 @@ settings = ImpactSettings(
     en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_intact=args.rigid_intact, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
-    check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol, newton_after=args.newton_after,
+    check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol, newton_after=args.newton_after, delassus_every=args.delassus_every,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)
 try:

@@ -14,6 +14,11 @@ namespace solver {
 		world -= Ra * A.invInertia * Ra + Rb * B.invInertia * Rb;
 		p.W    = p.frame.transpose() * world * p.frame;
 		p.W    = 0.5 * (p.W + p.W.transpose());
+		return prepareLocalSolve(p);
+	}
+
+	bool prepareLocalSolve(Point& p)
+	{
 		if (p.law == Law::Cohesive) { // W nonsingular with W_nn > 0 exactly when its Schur complement is
 			p.cohesive = law::CohesiveOperator(p.W);
 			return p.W(0, 0) > 0 && p.cohesive.schur.inverse.allFinite() && p.cohesive.tangential.inverse.allFinite();

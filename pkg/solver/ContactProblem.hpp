@@ -74,6 +74,9 @@ namespace solver {
 	// a cohesive point's factorised form, a Signorini–Coulomb point's Winv; set p.law first).  False if W is singular:
 	// no free degree of freedom acts on the point along some direction.
 	bool computeDelassus(const std::vector<BodyDofs>& bodies, Point& p);
+	// What computeDelassus does once p.W is set: the factorised form the point's law reads (a block kept from an earlier
+	// step, or read from a file).  False if W is singular.
+	bool prepareLocalSolve(Point& p);
 
 	// Adds the world impulse of local impulse `dr` at point p to the bodies' velocities.
 	[[gnu::always_inline]] inline void applyImpulse(std::vector<BodyDofs>& bodies, const Point& p, const Vec3& dr)

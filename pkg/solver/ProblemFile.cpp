@@ -9,7 +9,7 @@ namespace solver {
 
 	namespace {
 		constexpr const char* magic   = "bcm-problem";
-		constexpr int         version = 2; // 2: the settings line ends with andersonRestart (version 1 files are read with its default)
+		constexpr int         version = 3; // 2: the settings line ends with andersonRestart (version 1 files are read with its default); 3: each point ends with its Delassus block (the engine may keep one from an earlier step: MoreauJeanSolver.delassusEvery; older files recompute it)
 
 		template <class M> void put(std::ostream& out, const M& m)
 		{
@@ -58,7 +58,9 @@ namespace solver {
 			put(out, p.shift);
 			put(out, p.r);
 			put(out, p.uRef);
-			out << ' ' << p.mu << ' ' << p.tensionCap << ' ' << p.shearCap << '\n';
+			out << ' ' << p.mu << ' ' << p.tensionCap << ' ' << p.shearCap;
+			put(out, p.W);
+			out << '\n';
 		}
 		out << "order " << s.baseOrder.size();
 		for (size_t k : s.baseOrder) out << ' ' << k;
@@ -120,7 +122,12 @@ namespace solver {
 			if (!in || law < 0 || law > int(Law::SignoriniCoulomb) || p.a < 0 || p.b < 0 || size_t(std::max(p.a, p.b)) >= problem.bodies.size())
 				throw fail("bad point " + std::to_string(&p - problem.points.data()));
 			p.law = Law(law);
-			computeDelassus(problem.bodies, p);
+			if (fileVersion >= 3) {
+				getAll(in, p.W);
+				if (!in) throw fail("bad Delassus block of point " + std::to_string(&p - problem.points.data()));
+				prepareLocalSolve(p);
+			} else
+				computeDelassus(problem.bodies, p);
 		}
 		if (!(in >> word >> count) || word != "order") throw fail("no order line");
 		s.baseOrder.resize(count);

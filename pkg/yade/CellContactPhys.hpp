@@ -1,6 +1,7 @@
 // Physics of the solver's interactions: the law's parameters and per-point state (warm-start impulses,
 // interface openings and slips).
 #pragma once
+#include "law/LocalSolvers.hpp"
 #include <core/IPhys.hpp>
 #include <vector>
 
@@ -31,6 +32,16 @@ public:
 	virtual ~BondedInterfacePhys() {};
 	enum State { INTACT = 0, AT_THRESHOLD = 1, FAILED = 2 };
 	int state() const;
+	// MoreauJeanSolver.delassusEvery: its points' Delassus blocks and their factorised forms, kept between steps (not
+	// saved: after a load they are computed again)
+	struct DelassusCache {
+		std::vector<bcm::law::Mat3>             blocks;
+		std::vector<bcm::law::CohesiveOperator> operators;
+		std::vector<char>                       kept;      // per point: whether blocks[k] holds one
+		int                                     a = -1, b = -1; // the solver's bodies they were computed for
+		long                                    step = -1; // when
+	};
+	DelassusCache delassusCache;
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(BondedInterfacePhys, CellContactPhys,
 		"Parameters and state of a cohesive interface of a bonded-cell particle (MODEL.md §2). Thresholds are "

@@ -67,9 +67,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		flightTolerance   = lastValid.flightTolerance;
 		newtonAfter       = lastValid.newtonAfter;
 		newtonMaxBodies   = lastValid.newtonMaxBodies;
+		delassusEvery     = lastValid.delassusEvery;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery };
 }
 
 void MoreauJeanSolver::validate() const
@@ -86,6 +87,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
 	bcm::requireInRange("MoreauJeanSolver.newtonAfter", newtonAfter, Range { 0, 1e9, false, false }, "NLGS sweeps before Newton takes an unsolved step over (0: never)");
 	bcm::requireInRange("MoreauJeanSolver.newtonMaxBodies", newtonMaxBodies, Range { 1, 1e9, false, false }, "largest cluster Newton takes over");
+	bcm::requireInRange("MoreauJeanSolver.delassusEvery", delassusEvery, Range { 1, 1e9, false, false }, "steps an intact interface keeps its Delassus blocks");
 	bcm::requireInRange("MoreauJeanSolver.flightTolerance", flightTolerance, Range::nonNegative(), "tolerance of steps without cohesionless points (0: tolerance)");
 	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
 	bcm::requireInRange("MoreauJeanSolver.andersonRestart", andersonRestart, Range { 1, std::numeric_limits<double>::infinity(), false, true }, "growth of the measure that restarts Anderson's memory");
@@ -535,6 +537,7 @@ void MoreauJeanSolver::action()
 		cracks.clear();
 		std::iota(solverIndex.begin(), solverIndex.end(), 0);
 		rigidCells = 0;
+		keptBlocks = 0;
 		{
 			std::map<int, std::vector<Body::id_t>> members;
 			for (const auto& b : *scene->bodies) {
@@ -632,6 +635,12 @@ void MoreauJeanSolver::action()
 				return found;
 			};
 			const Mat3 frame = frameOf(*geom);
+			// an intact interface between two cells keeps its points' Delassus blocks for delassusEvery steps
+			BondedInterfacePhys::DelassusCache* cache = delassusEvery > 1 && bonded && size_t(sa) < nb && size_t(sb) < nb ? &bonded->delassusCache : nullptr;
+			if (cache && !(cache->a == sa && cache->b == sb && cache->kept.size() == geom->points1.size() && scene->iter - cache->step < delassusEvery)) {
+				const size_t n = geom->points1.size();
+				*cache         = { std::vector<Mat3>(n), std::vector<bcm::law::CohesiveOperator>(n), std::vector<char>(n, 0), sa, sb, long(scene->iter) };
+			}
 			for (size_t k = 0; k < geom->points1.size(); ++k) {
 				Point p;
 				p.a     = sa;
@@ -642,7 +651,18 @@ void MoreauJeanSolver::action()
 				// a failed point of a still intact interface (per-point failure) is a contact like any other
 				const bool cohesive = bonded && !bonded->failedPoints[k];
 				p.law               = cohesive ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
-				if (!bcm::solver::computeDelassus(dofs, p)) continue; // no free DOF can act on this point
+				if (cohesive && cache && cache->kept[k]) {
+					p.W        = cache->blocks[k];
+					p.cohesive = cache->operators[k];
+					++keptBlocks;
+				} else {
+					if (!bcm::solver::computeDelassus(dofs, p)) continue; // no free DOF can act on this point
+					if (cohesive && cache) {
+						cache->blocks[k]    = p.W;
+						cache->operators[k] = p.cohesive;
+						cache->kept[k]      = 1;
+					}
+				}
 				const Vec3 uf = bcm::solver::localVelocity(dofs, p);
 				// velocity before the free step, with the same lever arms
 				const Vec3 um = frame.transpose() * (startVelocity(sb, p.rb) - startVelocity(sa, p.ra));
@@ -818,6 +838,10 @@ void MoreauJeanSolver::action()
 			if (p.law == bcm::solver::Law::Cohesive) {
 				// key = point index for interfaces
 				const int                           idx    = g.keys[k];
+				BondedInterfacePhys::DelassusCache& cache  = g.bonded->delassusCache;
+				// the disk operators' eigen-decompositions this step's sweeps made, kept with the blocks
+				if (delassusEvery > 1 && cache.a == p.a && cache.b == p.b && size_t(idx) < cache.kept.size() && cache.kept[size_t(idx)])
+					cache.operators[size_t(idx)] = p.cohesive;
 				const bcm::law::InterfaceParameters par    = parametersOf(*g.bonded);
 				bcm::law::CohesivePoint             q      = cohesivePoint(*g.geom, *g.bonded, idx);
 				const bcm::law::CohesivePoint       was    = q;

@@ -55,9 +55,9 @@ private:
 		Real        rigidWakeSpeed;
 		int         compressionPasses;
 		Real        velocityFloor, andersonRestart, flightTolerance;
-		int         newtonAfter, newtonMaxBodies;
+		int         newtonAfter, newtonMaxBodies, delassusEvery;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0, 0, 200 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0, 0, 200, 1 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
@@ -108,6 +108,7 @@ public:
 		((Real, velocityFloor, 0, Attr::triggerPostLoad, "[m/s], >= 0: the least reference velocity of a point in the convergence measures (added in quadrature to its free relative velocity), so that a step whose free relative velocities are small against the scene's velocity scale (fragments resting or in flight after an impact) is solved to tolerance·velocityFloor, not to a tolerance relative to its own tiny velocities, which NLGS only reaches through a slow mode that hardly changes the solution (docs/benchmarks.md, 'A velocity floor in the convergence measures'). 0 (default): no floor (only round-off guards); impact.py sets 0.1 × the impact velocity."))
 		((int, maxIterations, 30, Attr::triggerPostLoad, "'newton': largest number of Newton iterations per step (over all proximal iterations), >= 1; beyond it NLGS solves the step."))
 		((int, newtonAfter, 0, Attr::triggerPostLoad, "'nlgs': a step still unsolved after this many sweeps is handed to the proximal Newton solver, started from NLGS's iterate (at most :yref:`maxIterations<MoreauJeanSolver.maxIterations>` iterations); if Newton does not converge, NLGS resumes from that iterate for the sweeps left. Semismooth Newton converges where it starts near the solution, which NLGS's first sweeps provide: on the hard steps of 100-cell impacts, replayed, 17–60 iterations solved every step that NLGS left at its 3000-sweep cap, in 0.3–0.5 of the time (docs/benchmarks.md, 'NLGS, then Newton'). Only for clusters of at most :yref:`newtonMaxBodies<MoreauJeanSolver.newtonMaxBodies>` bodies. 0 (default): never; >= 0."))
+		((int, delassusEvery, 1, Attr::triggerPostLoad, "An intact interface's points keep their Delassus blocks (and the blocks' factorised forms) for this many steps before they are computed again; >= 1 (1, the default: every step). The two cells of an intact interface move together: in the flight of a 1 m/s impact a block changes by ~1e-9 of itself per step, 1e-6 over 1,300 steps. Whatever positive definite block a point's local solve uses, NLGS's fixed point is the law's exact solution at the bodies' true velocities (the block only changes how the sweeps approach it), and the step's velocities are V_free + M⁻¹Hr exactly: a kept block costs no accuracy. It is computed again whenever the interface's points or their bodies change (a rigid fragment)."))
 		((int, newtonMaxBodies, 200, Attr::triggerPostLoad, "'nlgs' with :yref:`newtonAfter<MoreauJeanSolver.newtonAfter>`: Newton takes a step over only if no cluster of the step's problem (moving bodies joined by its points) has more bodies than this: its sparse factorisation grows faster than a sweep's cost with a cluster's size (a 1,000-cell cluster: ~0.5 s per Newton iteration, against 0.3–1.5 ms per sweep). >= 1."))
 		((long, newtonSteps, 0, Attr::readonly, "'nlgs' with :yref:`newtonAfter<MoreauJeanSolver.newtonAfter>`: steps handed to Newton, since the engine was created."))
 		((long, newtonSolvedSteps, 0, Attr::readonly, "... and of those, the steps Newton solved (the others NLGS finished)."))
@@ -156,6 +157,7 @@ public:
 		((Real, setupTime, 0, Attr::readonly, "Wall time spent posing the steps' contact problems [s]: each point's Delassus block and its factorised form, shift, caps and warm start, and the sweep order (for benchmarks; with solveTime, lawTime and the rest of the engine's time, the share of each phase)."))
 		((Real, lawTime, 0, Attr::readonly, "Wall time spent after the solve on the laws' state (openings, slips), the energy terms and the interfaces' failure [s] (for benchmarks)."))
 		((int, nPoints, 0, Attr::readonly, "Contact points in the last step's problem."))
+		((int, keptBlocks, 0, Attr::readonly, "Points of the last step's problem whose Delassus block was kept from an earlier step (:yref:`delassusEvery<MoreauJeanSolver.delassusEvery>`)."))
 		((int, nStuck, 0, Attr::readonly, "Intact interface points closed and stuck after the last step."))
 		((int, nAtThreshold, 0, Attr::readonly, "Intact interface points open or slipping after the last step."))
 		((int, nClosed, 0, Attr::readonly, "Cohesionless points pushing (r_n > 0) in the last step."))

@@ -36,6 +36,10 @@ VELOCITY_FLOOR = 0.1
 #: fracture (no step capped) it buys nothing: 1.14x NLGS alone's time there (docs/benchmarks.md, "NLGS, then Newton")
 NEWTON_AFTER = 1000
 
+#: delassus_every's default: an intact interface's points keep their Delassus blocks for this many steps
+#: (MoreauJeanSolver.delassusEvery; 1: computed every step); see docs/benchmarks.md, "Delassus blocks kept between steps"
+DELASSUS_EVERY = 1
+
 #: an intact interface whose peak work came within this fraction of its fracture energy is "marginal" (marginal_interfaces,
 #: D_w_marginal): the default impact's D_w differs from a tight reference's by one interface that peaked at 0.968
 MARGINAL = 0.05
@@ -66,7 +70,8 @@ class ImpactSettings:
     VELOCITY_FLOOR × velocity; the least reference velocity of a point in the convergence measures,
     MoreauJeanSolver.velocityFloor: the steps after the fracture are then solved to tol times it; both solvers), flight_tol (the tolerance of
     the steps in which nothing touches anything, the particle or its fragments in flight, if above tol; 0: tol; MoreauJeanSolver.flightTolerance), newton_after (nlgs: a step still unsolved after that many sweeps goes to the proximal
-    Newton solver from NLGS's iterate, back to NLGS if Newton fails; default NEWTON_AFTER = 1000; 0: never; MoreauJeanSolver.newtonAfter), rigid_after [s] (None or 0: never; else a fragment
+    Newton solver from NLGS's iterate, back to NLGS if Newton fails; default NEWTON_AFTER = 1000; 0: never; MoreauJeanSolver.newtonAfter),
+    delassus_every (steps an intact interface's points keep their Delassus blocks, >= 1; default DELASSUS_EVERY; MoreauJeanSolver.delassusEvery), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
     [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
@@ -119,6 +124,7 @@ class ImpactSettings:
     velocity_floor: float = None
     flight_tol: float = 0.0
     newton_after: int = NEWTON_AFTER
+    delassus_every: int = DELASSUS_EVERY
     rigid_after: float = None
     rigid_wake_speed: float = None
     rigid_intact: bool = True
@@ -184,6 +190,7 @@ class ImpactSettings:
                             else checks.non_negative("velocity_floor", c.velocity_floor))
         c.flight_tol = checks.non_negative("flight_tol", c.flight_tol)
         c.newton_after = checks.integer("newton_after", c.newton_after, 0)
+        c.delassus_every = checks.integer("delassus_every", c.delassus_every, 1)
         c.quiet = checks.real("quiet", c.quiet, 0, 1, lo_open=True)
         if c.shape not in ("icosahedron", "sphere"):
             raise ValueError("shape = %r is invalid: must be 'icosahedron' or 'sphere'" % (c.shape,))
@@ -255,7 +262,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               maxIterations=s.max_iterations, newtonRho=s.newton_rho,
                               points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, theta=s.theta,
+                              andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                               rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
                               flight_sweeps=s.flight_sweeps)

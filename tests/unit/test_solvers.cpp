@@ -428,17 +428,35 @@ TEST(Solvers, AProblemWrittenAndReadBackSolvesBitForBitAsTheOriginal)
 	ASSERT_EQ(s.points.size(), read.points.size());
 	for (size_t k = 0; k < s.points.size(); ++k) EXPECT_EQ(s.points[k].r, read.points[k].r) << "point " << k;
 	for (size_t k = 0; k < s.bodies.size(); ++k) EXPECT_EQ(s.bodies[k].v, read.bodies[k].v) << "body " << k;
-	// a version-1 file (written before andersonRestart, which ended its settings line) is read with that setting's default
-	{
+	// a point's Delassus block is read as written (the engine may keep one from an earlier step), not recomputed
+	Problem kept = read;
+	kept.points[0].W *= 1.01;
+	writeProblem(path, kept);
+	EXPECT_EQ(readProblem(path).points[0].W, kept.points[0].W);
+	// older files: a version-2 file (points without their blocks) recomputes them; a version-1 one (written before
+	// andersonRestart, which ended its settings line) is read with that setting's default
+	auto older = [&](int version) {
 		std::ifstream     in(path);
-		std::stringstream text;
+		std::stringstream text, out;
 		text << in.rdbuf();
-		std::string       all = text.str();
-		const size_t      v   = all.find(' '), settingsEnd = all.find('\n', all.find("settings"));
-		all.replace(v + 1, 1, "1");
-		all.erase(all.rfind(' ', settingsEnd), settingsEnd - all.rfind(' ', settingsEnd));
-		std::ofstream(path) << all;
-	}
+		std::string line;
+		bool        points = false;
+		while (std::getline(text, line)) {
+			if (line.rfind("bcm-problem", 0) == 0) line.replace(line.find(' ') + 1, 1, std::to_string(version));
+			if (version == 1 && line.rfind("settings", 0) == 0) line.erase(line.rfind(' '));
+			if (line.rfind("order", 0) == 0) points = false;
+			if (points)
+				for (int k = 0; k < 9; ++k) line.erase(line.rfind(' ')); // the block: the line's last nine numbers
+			if (line.rfind("points", 0) == 0) points = true;
+			out << line << '\n';
+		}
+		std::ofstream(path) << out.str();
+	};
+	older(2);
+	const Problem two = readProblem(path);
+	EXPECT_EQ(two.points[0].W, read.points[0].W);
+	writeProblem(path, Problem { s.bodies, s.points, set, 42 });
+	older(1);
 	const Problem old = readProblem(path);
 	EXPECT_EQ(old.settings.andersonRestart, Settings().andersonRestart);
 	EXPECT_EQ(old.settings.residualEvery, set.residualEvery);

@@ -1,7 +1,9 @@
 """Moreau–Jean solver: closed-form cases, with NLGS and with the proximal Newton solver."""
 import glob
+import json
 import math
 import os
+import subprocess
 import tempfile
 import unittest
 
@@ -12,6 +14,7 @@ import bcm
 from bcm.impact import ImpactSettings
 
 G = 9.81
+REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 
 
 def cube(a, offset=(0, 0, 0)):
@@ -126,8 +129,10 @@ class OnThePlane(unittest.TestCase):
 
 class TwoBondedCells(unittest.TestCase):
     a = 1e-3
+    engine_defaults = {}
 
     def build(self, Cn=1e6, Ct=1e6, Gfn=1.0, Gft=1.0, law="reversible", failure="interface", **engine_options):
+        engine_options = dict(self.engine_defaults, **engine_options)
         O.reset()
         self.mat = bcm.BondedCellMat(density=1000, Cn=Cn, Ct=Ct, Gfn=Gfn, Gft=Gft, law=law, failure=failure)
         p = bcm.build_cells([cube(self.a), cube(self.a, (self.a, 0, 0))], material=self.mat)
@@ -325,6 +330,27 @@ class TwoBondedCells(unittest.TestCase):
         self.assertEqual(solver().nFailed, 1)
 
 
+
+class TwoBondedCellsWithKeptBlocks(TwoBondedCells):
+    """The same closed-form answers with the interface's Delassus blocks kept for 25 steps (delassusEvery): the law's
+    solution does not depend on the block its local solves use."""
+    engine_defaults = {"delassusEvery": 25}
+
+    def test_blocks_are_kept_between_recomputations(self):
+        self.build()
+        self.pull((1, 0, 0), 0.5 * self.mat.Cn * self.s)
+        kept = []
+        for _ in range(30):
+            O.step()
+            kept.append(solver().keptBlocks)
+        points = solver().nPoints
+        self.assertGreater(points, 0)
+        # computed in the first step and again in the 26th, kept in the others
+        self.assertEqual(kept, [0] + [points] * 24 + [0] + [points] * 4)
+        with self.assertRaisesRegex(ValueError, "delassusEvery"):
+            solver().delassusEvery = 0
+        self.assertEqual(solver().delassusEvery, 25)
+
 class FreeFlight(unittest.TestCase):
     def test_tumbling_cell_conserves_momenta(self):
         O.reset()
@@ -428,9 +454,26 @@ class Diagnostics(unittest.TestCase):
             self.assertEqual(sorted(glob.glob(os.path.join(folder, "step.*"))), sorted(os.path.join(folder, "step.%d" % i) for i, _ in hard))
             for i, points in hard:
                 with open(os.path.join(folder, "step.%d" % i)) as f:
-                    self.assertEqual(f.readline().split()[:2], ["bcm-problem", "2"])
+                    self.assertEqual(f.readline().split()[:2], ["bcm-problem", "3"])
                     lines = f.read().splitlines()
                 self.assertIn("points %d" % points, lines)
+
+
+    def test_a_step_solved_with_kept_blocks_replays_bit_for_bit(self):
+        # the dumped problem carries the blocks the engine used, not blocks computed again from the bodies
+        tool = os.path.join(os.environ.get("BCM_BUILD_DIR", os.path.join(REPO, "build")), "bcm_solve_problem")
+        p, _ = drop_particle(12, 2, 5.0, 1e-6, tolerance=1e-6, max_sweeps=5000, rigidIntact=False, delassusEvery=50)
+        s = solver()
+        with tempfile.TemporaryDirectory() as folder:
+            s.dumpFile, s.dumpSweepsAbove = os.path.join(folder, "step"), 0
+            engine = {}
+            for _ in range(6):
+                O.step()
+                engine[O.iter - 1] = (s.sweeps, s.keptBlocks)
+            self.assertGreater(engine[5][1], 0)
+            for i, (sweeps, kept) in engine.items():
+                replay = json.loads(subprocess.run([tool, os.path.join(folder, "step.%d" % i)], capture_output=True, text=True, check=True).stdout)
+                self.assertEqual(replay["sweeps"], sweeps, "step %d (%d kept blocks)" % (i, kept))
 
 
 class WarmStartAndDomains(unittest.TestCase):
