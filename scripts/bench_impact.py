@@ -47,6 +47,7 @@ CONFIGS = {
     "flight10s200": ({"flight_steps": 10, "flight_sweeps": 200}, "10 dt, a long step above 200 sweeps ends the flight"),
     "nlgsonly": ({"newton_after": 0}, "NLGS alone: no step handed to Newton (the default until 2026-12-22)"),
     "newton300": ({"newton_after": 300}, "a step still unsolved after 300 NLGS sweeps goes to Newton from NLGS's iterate (default: 1000)"),
+    "delassus1": ({"delassus_every": 1}, "every point's Delassus block computed every step (the default until 2026-12-22; default: intact interfaces keep theirs 100 steps)"),
     "flighttol3": ({"flight_tol": 1e-3}, "steps in which nothing touches solved to tol 1e-3 (MoreauJeanSolver.flightTolerance)"),
     "flighttol2": ({"flight_tol": 1e-2}, "the same, 1e-2"),
     "nofloor": ({"velocity_floor": 0.0}, "no velocity floor in the convergence measures: every step solved to tol times its own "

@@ -38,7 +38,7 @@ NEWTON_AFTER = 1000
 
 #: delassus_every's default: an intact interface's points keep their Delassus blocks for this many steps
 #: (MoreauJeanSolver.delassusEvery; 1: computed every step); see docs/benchmarks.md, "Delassus blocks kept between steps"
-DELASSUS_EVERY = 1
+DELASSUS_EVERY = 100
 
 #: an intact interface whose peak work came within this fraction of its fracture energy is "marginal" (marginal_interfaces,
 #: D_w_marginal): the default impact's D_w differs from a tight reference's by one interface that peaked at 0.968
