@@ -39,6 +39,7 @@ public:
 		std::vector<bcm::law::CohesiveOperator> operators;
 		std::vector<char>                       kept;      // per point: whether blocks[k] holds one
 		int                                     a = -1, b = -1; // the solver's bodies they were computed for
+		bool                                    fixedA = false, fixedB = false; // whether those bodies were fixed then
 		long                                    step = -1; // when
 	};
 	DelassusCache delassusCache;

@@ -637,9 +637,11 @@ void MoreauJeanSolver::action()
 			const Mat3 frame = frameOf(*geom);
 			// an intact interface between two cells keeps its points' Delassus blocks for delassusEvery steps
 			BondedInterfacePhys::DelassusCache* cache = delassusEvery > 1 && bonded && size_t(sa) < nb && size_t(sb) < nb ? &bonded->delassusCache : nullptr;
-			if (cache && !(cache->a == sa && cache->b == sb && cache->kept.size() == geom->points1.size() && scene->iter - cache->step < delassusEvery)) {
+			if (cache
+			    && !(cache->a == sa && cache->b == sb && cache->fixedA == dofs[sa].fixed && cache->fixedB == dofs[sb].fixed
+			         && cache->kept.size() == geom->points1.size() && scene->iter - cache->step < delassusEvery)) {
 				const size_t n = geom->points1.size();
-				*cache         = { std::vector<Mat3>(n), std::vector<bcm::law::CohesiveOperator>(n), std::vector<char>(n, 0), sa, sb, long(scene->iter) };
+				*cache = { std::vector<Mat3>(n), std::vector<bcm::law::CohesiveOperator>(n), std::vector<char>(n, 0), sa, sb, dofs[sa].fixed, dofs[sb].fixed, long(scene->iter) };
 			}
 			for (size_t k = 0; k < geom->points1.size(); ++k) {
 				Point p;
