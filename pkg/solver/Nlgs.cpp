@@ -274,6 +274,50 @@ namespace solver {
 			}
 		};
 
+		// Anderson's two passes over a block [begin, end) of its vectors, the bulk of its per-sweep work.  Compiled twice on
+		// x86-64 and chosen when the library loads: for AVX2 where the processor has it (twice the width of the SSE2 code
+		// the baseline gets), and the baseline.  Without FMA: both compute every lane's sums with the same roundings, in
+		// the same order, so the results are the same bits on any machine (a fused multiply-add would round once).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(BCM_NO_TARGET_CLONES)
+#define BCM_VECTOR_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define BCM_VECTOR_KERNEL
+#endif
+		// f = g - x, ΔF = f - f⁻, ΔG = g - g⁻, and f, g kept as the last ones (restrict: so that it vectorises)
+		[[gnu::always_inline]] inline void newColumns(const double* __restrict g, const double* __restrict x, double* __restrict lastF, double* __restrict lastG,
+		                                              double* __restrict dF, double* __restrict dG, Eigen::Index n)
+		{
+			for (Eigen::Index k = 0; k < n; ++k) {
+				const double f = g[k] - x[k];
+				dF[k]          = f - lastF[k];
+				lastF[k]       = f;
+				dG[k]          = g[k] - lastG[k];
+				lastG[k]       = g[k];
+			}
+		}
+		// newColumns on [begin, end), then the lanes of ΔF_new·ΔF_j (the Gram matrix's new row) and of ΔF_j·f (the
+		// right-hand side) for the m columns (ΔF_new among them: not restrict here)
+		BCM_VECTOR_KERNEL void newColumnsAndDots(const double* g, const double* x, double* lastF, double* lastG, double* dFnew, double* dGnew,
+		                                         const double* const* columnsF, size_t m, DotLanes* row, DotLanes* rhs, Eigen::Index begin, Eigen::Index end)
+		{
+			newColumns(g + begin, x + begin, lastF + begin, lastG + begin, dFnew + begin, dGnew + begin, end - begin);
+			for (size_t j = 0; j < m; ++j) {
+				row[j].add(dFnew, columnsF[j], begin, end);
+				rhs[j].add(columnsF[j], lastF, begin, end);
+			}
+		}
+		// out = g - Σ γ_j ΔG_j on [begin, end), the terms subtracted in j's order
+		BCM_VECTOR_KERNEL void combineColumns(double* __restrict out, const double* __restrict g, const double* const* columnsG, const double* gamma, size_t m,
+		                                      Eigen::Index begin, Eigen::Index end)
+		{
+			for (Eigen::Index k = begin; k < end; ++k) out[k] = g[k];
+			for (size_t j = 0; j < m; ++j) {
+				const double              cj = gamma[j];
+				const double* __restrict d  = columnsG[j];
+				for (Eigen::Index k = begin; k < end; ++k) out[k] -= cj * d[k];
+			}
+		}
+
 		// Anderson acceleration (type II) of the fixed point r = G(r), G one sweep: the next iterate combines
 		// the last `depth` sweep results so as to minimise the combined residual G(r) - r.  The least-squares
 		// problem min |f - ΔF γ| is solved through its m×m normal equations, whose Gram matrix is updated
@@ -318,24 +362,22 @@ namespace solver {
 				lastV          = velocities;
 				// one pass: f = g - x (kept as the next lastF), the new columns ΔF = f - f⁻, ΔG = g - g⁻, and the
 				// partial sums of ΔF_slot·ΔF_j (the Gram matrix's new row) and ΔF_j·f (the right-hand side)
-				double* __restrict fs  = lastF.data();
-				double* __restrict gs  = lastG.data();
-				double* __restrict dFs = dF[slot].data();
-				double* __restrict dGs = dG[slot].data();
-				const double* __restrict gk = g.data();
-				const double* __restrict xk = x.data();
+				double* fs  = lastF.data();
+				double* gs  = lastG.data();
+				double* dFs = dF[slot].data();
+				double* dGs = dG[slot].data();
+				const double* gk = g.data();
+				const double* xk = x.data();
 				// lanes of chunk c for column j: row[c m + j], rhsLanes[c m + j]; unchunked, one chunk of n
 				const Eigen::Index span   = chunked ? chunk : std::max<Eigen::Index>(n, 1);
 				const size_t       chunks = size_t((n + span - 1) / span);
 				std::vector<DotLanes> row(chunks * m), rhsLanes(chunks * m);
+				std::vector<const double*> columnsF(m), columnsG(m);
+				for (size_t j = 0; j < m; ++j) columnsF[j] = dF[j].data(), columnsG[j] = dG[j].data();
 				auto firstPass = [&](size_t c) {
 					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block) {
 						const Eigen::Index end = std::min(n, begin + block);
-						newColumns(gk + begin, xk + begin, fs + begin, gs + begin, dFs + begin, dGs + begin, end - begin);
-						for (size_t j = 0; j < m; ++j) {
-							row[c * m + j].add(dFs, dF[j].data(), begin, end);
-							rhsLanes[c * m + j].add(dF[j].data(), fs, begin, end);
-						}
+						newColumnsAndDots(gk, xk, fs, gs, dFs, dGs, columnsF.data(), m, &row[c * m], &rhsLanes[c * m], begin, end);
 					}
 				};
 				forEach(chunks, threads, firstPass, 4);
@@ -357,17 +399,10 @@ namespace solver {
 					return;
 				}
 				// the other pass: out = g - Σ γ_j ΔG_j, the terms subtracted in j's order
-				double* __restrict o = out.data();
+				double* o = out.data();
 				forEach(chunks, threads, [&](size_t c) {
-					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block) {
-						const Eigen::Index end = std::min(n, begin + block);
-						for (Eigen::Index k = begin; k < end; ++k) o[k] = gk[k];
-						for (size_t j = 0; j < m; ++j) {
-							const double              cj = gamma[Eigen::Index(j)];
-							const double* __restrict d  = dG[j].data();
-							for (Eigen::Index k = begin; k < end; ++k) o[k] -= cj * d[k];
-						}
-					}
+					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block)
+						combineColumns(o, gk, columnsG.data(), gamma.data(), m, begin, std::min(n, begin + block));
 				}, 4);
 				for (size_t j = 0; j < m; ++j) velocitiesOut -= gamma[Eigen::Index(j)] * dV[j];
 			}
@@ -378,18 +413,6 @@ namespace solver {
 			}
 
 		private:
-			// f = g - x, ΔF = f - f⁻, ΔG = g - g⁻, and f, g kept as the last ones (restrict: so that it vectorises)
-			static void newColumns(const double* __restrict g, const double* __restrict x, double* __restrict lastF, double* __restrict lastG,
-			                       double* __restrict dF, double* __restrict dG, Eigen::Index n)
-			{
-				for (Eigen::Index k = 0; k < n; ++k) {
-					const double f = g[k] - x[k];
-					dF[k]          = f - lastF[k];
-					lastF[k]       = f;
-					dG[k]          = g[k] - lastG[k];
-					lastG[k]       = g[k];
-				}
-			}
 			static constexpr Eigen::Index block = 256; // doubles: 2 KB of each of the m + 6 vectors a pass reads, within a 32 KB L1
 			static constexpr Eigen::Index chunk = 8 * block;
 			size_t                       depth;
