@@ -142,9 +142,16 @@ for config, r in results.items():
                  r["newton_fallback_steps"], 100 * r["newton_fallback_steps"] / steps, r["sweeps_total"] / steps))
     else:
         print("  NLGS                 %.1f sweeps/step" % (r["sweeps_total"] / steps))
-    print("  cost per point       %.0f ns per point %s (solver proper %.2f s)"
-          % (1e9 * r["time_solve_proper_s"] / max(r["point_updates_total"], 1), "evaluation" if solver == "newton" else "update",
-             r["time_solve_proper_s"]))
+    # NLGS's own cost per point update, Newton's solves (solver newton, or steps handed over) and evaluations apart
+    newton_s, newton_updates = r.get("time_newton_s", 0.0), r.get("newton_updates_total", 0)
+    nlgs_updates = r["point_updates_total"] - newton_updates
+    if solver == "newton":
+        print("  cost per point       %.0f ns per Newton point evaluation (Newton %.2f s of the solver proper %.2f s)"
+              % (1e9 * newton_s / max(newton_updates, 1), newton_s, r["time_solve_proper_s"]))
+    else:
+        print("  cost per point       %.0f ns per NLGS point update (NLGS %.2f s of the solver proper %.2f s; Newton %.2f s)"
+              % (1e9 * (r["time_solve_proper_s"] - newton_s) / max(nlgs_updates, 1), r["time_solve_proper_s"] - newton_s,
+                 r["time_solve_proper_s"], newton_s))
     rest = r["time_solver_s"] - r["time_solve_proper_s"] - r["time_setup_s"] - r["time_laws_s"]
     for name, seconds in (("building", r["time_build_s"]), ("detection", r["time_detection_s"]), ("solver", r["time_solver_s"]),
                           ("  posing the points", r["time_setup_s"]), ("  NLGS / Newton", r["time_solve_proper_s"]),

@@ -388,13 +388,15 @@ namespace {
 	// Newton from the points' impulses and the free velocities in `dofs`; if it does not converge, NLGS with `set` from
 	// those same impulses, its report in `nlgs`.  Returns whether NLGS solved the step.
 	bool newtonElseNlgs(std::vector<BodyDofs>& dofs, std::vector<Point>& points, const bcm::solver::Settings& set, const bcm::solver::NewtonSettings& ns,
-	                    std::shared_ptr<bcm::solver::ProximalNewton>& newton, bcm::solver::Report& newtonReport, bcm::solver::Report& nlgs)
+	                    std::shared_ptr<bcm::solver::ProximalNewton>& newton, bcm::solver::Report& newtonReport, bcm::solver::Report& nlgs, Real& newtonSeconds)
 	{
 		if (!newton) newton = std::make_shared<bcm::solver::ProximalNewton>();
 		const std::vector<BodyDofs> free = dofs;
 		std::vector<Vector3r>       start(points.size());
 		for (size_t k = 0; k < points.size(); ++k) start[k] = points[k].r;
-		newtonReport = newton->solve(dofs, points, ns);
+		const auto started = std::chrono::steady_clock::now();
+		newtonReport       = newton->solve(dofs, points, ns);
+		newtonSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 		if (newtonReport.converged) return false;
 		for (size_t k = 0; k < points.size(); ++k) points[k].r = start[k]; // slow where Newton is fast, but it always ends admissible
 		dofs = free;
@@ -407,7 +409,7 @@ namespace {
 	// the step's final solve), Newton's in newtonReport; counts the steps handed over and those Newton solved.
 	bcm::solver::Report nlgsThenNewton(std::vector<BodyDofs>& dofs, std::vector<Point>& points, const bcm::solver::Settings& set, int newtonAfter,
 	                                   const bcm::solver::NewtonSettings& ns, std::shared_ptr<bcm::solver::ProximalNewton>& newton,
-	                                   bcm::solver::Report& newtonReport, long& handed, long& solved)
+	                                   bcm::solver::Report& newtonReport, long& handed, long& solved, Real& newtonSeconds)
 	{
 		const std::vector<BodyDofs> free  = dofs;
 		bcm::solver::Settings       first = set;
@@ -419,7 +421,7 @@ namespace {
 		bcm::solver::Settings rest = set;
 		rest.maxSweeps             = set.maxSweeps - nlgs.sweeps;
 		bcm::solver::Report finish;
-		if (!newtonElseNlgs(dofs, points, rest, ns, newton, newtonReport, finish)) {
+		if (!newtonElseNlgs(dofs, points, rest, ns, newton, newtonReport, finish, newtonSeconds)) {
 			++solved;
 			nlgs.converged = true;
 			nlgs.residual  = newtonReport.residual;
@@ -767,13 +769,13 @@ void MoreauJeanSolver::action()
 		ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
 		ns.rho           = newtonRho;
 		ns.maxIterations = maxIterations;
-		if (solver == "newton") fellBack = newtonElseNlgs(dofs, points, set, ns, newton, rep, fallback);
+		if (solver == "newton") fellBack = newtonElseNlgs(dofs, points, set, ns, newton, rep, fallback, newtonTime);
 		else {
 			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
 			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
 			const bool handOver = newtonAfter > 0 && newtonAfter < set.maxSweeps && largestCluster(points, dofs) <= newtonMaxBodies;
 			if (!handOver) fallback = bcm::solver::solve(dofs, points, set);
-			else fallback = nlgsThenNewton(dofs, points, set, newtonAfter, ns, newton, rep, newtonSteps, newtonSolvedSteps);
+			else fallback = nlgsThenNewton(dofs, points, set, newtonAfter, ns, newton, rep, newtonSteps, newtonSolvedSteps, newtonTime);
 			if (!dumpFile.empty() && fallback.sweeps > dumpSweepsAbove) bcm::solver::writeProblem(dumpFile + "." + std::to_string(scene->iter), before);
 		}
 		solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -791,6 +793,7 @@ void MoreauJeanSolver::action()
 		converged = nlgsDecides ? fallback.converged : rep.converged;
 		totalSweeps += fallback.sweeps;
 		totalUpdates += rep.updates + fallback.updates;
+		newtonUpdates += rep.updates;
 		nPoints = int(points.size());
 		joiningPoints = fallback.joiningPoints;
 		for (size_t k = 0; k < rigid.size(); ++k) // the members' velocities in their fragment's motion

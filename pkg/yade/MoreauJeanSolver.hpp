@@ -154,6 +154,8 @@ public:
 		((long, totalUpdates, 0, Attr::readonly, "Local point solves (NLGS) or point evaluations (Newton) since the engine was created."))
 		((long, unconvergedSteps, 0, Attr::readonly, "Steps that ended at maxSweeps (or maxIterations) above the tolerance."))
 		((Real, solveTime, 0, Attr::readonly, "Wall time spent in the solver proper [s] (for benchmarks)."))
+		((Real, newtonTime, 0, Attr::readonly, "The part of :yref:`solveTime<MoreauJeanSolver.solveTime>` spent in Newton's solves [s] (solver 'newton', or steps handed over by :yref:`newtonAfter<MoreauJeanSolver.newtonAfter>`): the rest is NLGS's, so that NLGS's cost per point update is (solveTime - newtonTime) / (totalUpdates - newtonUpdates)."))
+		((long, newtonUpdates, 0, Attr::readonly, "The part of :yref:`totalUpdates<MoreauJeanSolver.totalUpdates>` that are Newton's point evaluations."))
 		((Real, setupTime, 0, Attr::readonly, "Wall time spent posing the steps' contact problems [s]: each point's Delassus block and its factorised form, shift, caps and warm start, and the sweep order (for benchmarks; with solveTime, lawTime and the rest of the engine's time, the share of each phase)."))
 		((Real, lawTime, 0, Attr::readonly, "Wall time spent after the solve on the laws' state (openings, slips), the energy terms and the interfaces' failure [s] (for benchmarks)."))
 		((int, nPoints, 0, Attr::readonly, "Contact points in the last step's problem."))

@@ -57,6 +57,8 @@ class Outputs(unittest.TestCase):
         parts = [r[k] for k in ("time_solve_proper_s", "time_setup_s", "time_laws_s")]
         self.assertTrue(all(t > 0 for t in parts), parts)
         self.assertLessEqual(sum(parts), r["time_solver_s"])
+        self.assertLessEqual(r["time_newton_s"], r["time_solve_proper_s"])
+        self.assertLessEqual(r["newton_updates_total"], r["point_updates_total"])
 
     def test_the_plastic_reading_dissipates_instead_of_storing_and_closes_the_budget(self):
         r = run(ImpactSettings(velocity=10.0, seed=2, law="plastic", **SMALL), progress=None)

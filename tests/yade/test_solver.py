@@ -886,9 +886,15 @@ class NlgsThenNewton(unittest.TestCase):
         self.drop()
         plain = solver().unconvergedSteps
         self.assertGreater(plain, 0)  # NLGS alone leaves steps at its 400-sweep cap here
+        self.assertEqual((solver().newtonTime, solver().newtonUpdates), (0, 0))
         budget = self.drop(newtonAfter=100)
         self.assertGreater(solver().newtonSteps, 0)
         self.assertGreater(solver().newtonSolvedSteps, 0)
+        # Newton's share of the solver's time and point updates, booked apart (NLGS's cost per update is the rest's)
+        self.assertGreater(solver().newtonTime, 0)
+        self.assertLess(solver().newtonTime, solver().solveTime)
+        self.assertGreater(solver().newtonUpdates, 0)
+        self.assertLess(solver().newtonUpdates, solver().totalUpdates)
         self.assertLess(solver().unconvergedSteps, plain)
         self.assertLess(budget["closure_error"], 1e-9, budget)
 
