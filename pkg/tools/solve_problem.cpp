@@ -1,5 +1,6 @@
 // Solves a contact problem written by MoreauJeanSolver.dumpFile with NLGS, and prints one JSON line: sweeps,
-// convergence, time, ns per point update.  For developing and timing solvers on the hard steps of a real impact:
+// convergence, the laws' residual of the warm start (before any sweep), time, ns per point update.  For developing and
+// timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
 //                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V]
 //                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [history=0|1] [repeat=N]
@@ -121,8 +122,14 @@ int main(int argc, char** argv)
 		if (settings.domains > 1) assignSlabs(problem, settings);
 		Report                rep;
 		double                seconds = 0;
-		std::vector<BodyDofs> bodies;
-		std::vector<Point>    points;
+		std::vector<BodyDofs> bodies = problem.bodies;
+		std::vector<Point>    points = problem.points;
+		// the laws' residual at the warm start, before any sweep, in the units of the solver's measure (how far from
+		// solved the last step's impulses leave this one)
+		applyAllImpulses(bodies, problem.bodies, points);
+		double reference = 0;
+		for (const Point& p : points) reference += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
+		const double startResidual = std::sqrt(squaredLawResidual(bodies, points, 1) / std::max(reference, 1e-300));
 		for (int k = 0; k < repeat; ++k) {
 			bodies        = problem.bodies;
 			points        = problem.points;
@@ -131,8 +138,8 @@ int main(int argc, char** argv)
 			seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 		}
 		seconds /= repeat;
-		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f, \"solution\": \"%016llx\"}\n",
-		            problem.step, problem.points.size(), problem.bodies.size(), rep.sweeps, rep.converged ? "true" : "false", rep.residual, seconds,
+		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"start_law_residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f, \"solution\": \"%016llx\"}\n",
+		            problem.step, problem.points.size(), problem.bodies.size(), rep.sweeps, rep.converged ? "true" : "false", rep.residual, startResidual, seconds,
 		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0., static_cast<unsigned long long>(fingerprint(bodies, points)));
 		if (settings.recordHistory) { // the measure after each sweep, and the laws' residual where it was tested (else -1)
 			std::printf("{\"history\": [");

@@ -474,6 +474,9 @@ class Diagnostics(unittest.TestCase):
             for i, (sweeps, kept) in engine.items():
                 replay = json.loads(subprocess.run([tool, os.path.join(folder, "step.%d" % i)], capture_output=True, text=True, check=True).stdout)
                 self.assertEqual(replay["sweeps"], sweeps, "step %d (%d kept blocks)" % (i, kept))
+                # the laws' residual of the warm start: above the tolerance wherever the step needed sweeps past its first
+                if sweeps > 1:
+                    self.assertGreater(replay["start_law_residual"], 1e-6, "step %d" % i)
 
 
 class WarmStartAndDomains(unittest.TestCase):
