@@ -274,15 +274,6 @@ namespace solver {
 			}
 		};
 
-		// Anderson's two passes over a block [begin, end) of its vectors, the bulk of its per-sweep work.  Compiled twice on
-		// x86-64 and chosen when the library loads: for AVX2 where the processor has it (twice the width of the SSE2 code
-		// the baseline gets), and the baseline.  Without FMA: both compute every lane's sums with the same roundings, in
-		// the same order, so the results are the same bits on any machine (a fused multiply-add would round once).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(BCM_NO_TARGET_CLONES)
-#define BCM_VECTOR_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define BCM_VECTOR_KERNEL
-#endif
 		// f = g - x, ΔF = f - f⁻, ΔG = g - g⁻, and f, g kept as the last ones (restrict: so that it vectorises)
 		[[gnu::always_inline]] inline void newColumns(const double* __restrict g, const double* __restrict x, double* __restrict lastF, double* __restrict lastG,
 		                                              double* __restrict dF, double* __restrict dG, Eigen::Index n)
@@ -295,10 +286,12 @@ namespace solver {
 				lastG[k]       = g[k];
 			}
 		}
-		// newColumns on [begin, end), then the lanes of ΔF_new·ΔF_j (the Gram matrix's new row) and of ΔF_j·f (the
-		// right-hand side) for the m columns (ΔF_new among them: not restrict here)
-		BCM_VECTOR_KERNEL void newColumnsAndDots(const double* g, const double* x, double* lastF, double* lastG, double* dFnew, double* dGnew,
-		                                         const double* const* columnsF, size_t m, DotLanes* row, DotLanes* rhs, Eigen::Index begin, Eigen::Index end)
+		// Anderson's two passes over a block [begin, end) of its vectors, the bulk of its per-sweep work.
+		// The first: newColumns, then the lanes of ΔF_new·ΔF_j (the Gram matrix's new row) and of ΔF_j·f (the right-hand
+		// side) for the m columns (ΔF_new among them: not restrict here).
+		[[gnu::always_inline]] inline void newColumnsAndDots(const double* g, const double* x, double* lastF, double* lastG, double* dFnew, double* dGnew,
+		                                                     const double* const* columnsF, size_t m, DotLanes* row, DotLanes* rhs, Eigen::Index begin,
+		                                                     Eigen::Index end)
 		{
 			newColumns(g + begin, x + begin, lastF + begin, lastG + begin, dFnew + begin, dGnew + begin, end - begin);
 			for (size_t j = 0; j < m; ++j) {
@@ -306,9 +299,9 @@ namespace solver {
 				rhs[j].add(columnsF[j], lastF, begin, end);
 			}
 		}
-		// out = g - Σ γ_j ΔG_j on [begin, end), the terms subtracted in j's order
-		BCM_VECTOR_KERNEL void combineColumns(double* __restrict out, const double* __restrict g, const double* const* columnsG, const double* gamma, size_t m,
-		                                      Eigen::Index begin, Eigen::Index end)
+		// The other: out = g - Σ γ_j ΔG_j, the terms subtracted in j's order.
+		[[gnu::always_inline]] inline void combineColumns(double* __restrict out, const double* __restrict g, const double* const* columnsG, const double* gamma,
+		                                                  size_t m, Eigen::Index begin, Eigen::Index end)
 		{
 			for (Eigen::Index k = begin; k < end; ++k) out[k] = g[k];
 			for (size_t j = 0; j < m; ++j) {
@@ -316,6 +309,49 @@ namespace solver {
 				const double* __restrict d  = columnsG[j];
 				for (Eigen::Index k = begin; k < end; ++k) out[k] -= cj * d[k];
 			}
+		}
+		// The two passes built twice on x86-64 with GCC: for AVX2 (twice the width of the baseline's SSE2 code) and the
+		// baseline (Settings::vectorKernels picks).  Neither uses fused multiply-adds, so both round every lane of every sum
+		// the same way in the same order: the same bits (C++ test), whichever the machine has.
+		struct AndersonKernels {
+			void (*columnsAndDots)(const double*, const double*, double*, double*, double*, double*, const double* const*, size_t, DotLanes*, DotLanes*,
+			                       Eigen::Index, Eigen::Index);
+			void (*combine)(double*, const double*, const double* const*, const double*, size_t, Eigen::Index, Eigen::Index);
+		};
+		void columnsAndDotsBaseline(const double* g, const double* x, double* lastF, double* lastG, double* dFnew, double* dGnew, const double* const* columnsF,
+		                            size_t m, DotLanes* row, DotLanes* rhs, Eigen::Index begin, Eigen::Index end)
+		{
+			newColumnsAndDots(g, x, lastF, lastG, dFnew, dGnew, columnsF, m, row, rhs, begin, end);
+		}
+		void combineBaseline(double* out, const double* g, const double* const* columnsG, const double* gamma, size_t m, Eigen::Index begin, Eigen::Index end)
+		{
+			combineColumns(out, g, columnsG, gamma, m, begin, end);
+		}
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define BCM_AVX2_KERNELS 1
+		__attribute__((target("avx2"))) void columnsAndDotsAvx2(const double* g, const double* x, double* lastF, double* lastG, double* dFnew, double* dGnew,
+		                                                        const double* const* columnsF, size_t m, DotLanes* row, DotLanes* rhs, Eigen::Index begin,
+		                                                        Eigen::Index end)
+		{
+			newColumnsAndDots(g, x, lastF, lastG, dFnew, dGnew, columnsF, m, row, rhs, begin, end);
+		}
+		__attribute__((target("avx2"))) void combineAvx2(double* out, const double* g, const double* const* columnsG, const double* gamma, size_t m,
+		                                                 Eigen::Index begin, Eigen::Index end)
+		{
+			combineColumns(out, g, columnsG, gamma, m, begin, end);
+		}
+#endif
+		AndersonKernels andersonKernels(VectorKernels choice)
+		{
+#ifdef BCM_AVX2_KERNELS
+			static const bool avx2 = [] {
+				__builtin_cpu_init();
+				return __builtin_cpu_supports("avx2") != 0;
+			}();
+			if (choice == VectorKernels::Best && avx2) return { columnsAndDotsAvx2, combineAvx2 };
+#endif
+			(void)choice;
+			return { columnsAndDotsBaseline, combineBaseline };
 		}
 
 		// Anderson acceleration (type II) of the fixed point r = G(r), G one sweep: the next iterate combines
@@ -331,8 +367,8 @@ namespace solver {
 			// the chunks' sums added in order) and the passes over the chunks shared by `threads` threads: the same bits
 			// on any number of threads (not the unchunked sums' bits).  For sweeps in domains, whose threads would
 			// otherwise wait on this serial vector work (a third of a 2-domain sweep's time on two threads).
-			Anderson(size_t depth, bool chunked, int threads)
-			    : depth(depth), chunked(chunked), threads(std::max(1, threads)), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
+			Anderson(size_t depth, bool chunked, int threads, VectorKernels kernels)
+			    : depth(depth), chunked(chunked), threads(std::max(1, threads)), kernels(andersonKernels(kernels)), gram(Eigen::MatrixXd::Zero(depth, depth)) {}
 			// Given x (impulses before the sweep) and g = G(x), returns the accelerated next iterate in `out`, and
 			// in `velocitiesOut` the bodies' velocities for it from theirs after the sweep (`velocities`): they are
 			// affine in the impulses, so the same combination gives them without re-applying every impulse.
@@ -377,7 +413,7 @@ namespace solver {
 				auto firstPass = [&](size_t c) {
 					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block) {
 						const Eigen::Index end = std::min(n, begin + block);
-						newColumnsAndDots(gk, xk, fs, gs, dFs, dGs, columnsF.data(), m, &row[c * m], &rhsLanes[c * m], begin, end);
+						kernels.columnsAndDots(gk, xk, fs, gs, dFs, dGs, columnsF.data(), m, &row[c * m], &rhsLanes[c * m], begin, end);
 					}
 				};
 				forEach(chunks, threads, firstPass, 4);
@@ -402,7 +438,7 @@ namespace solver {
 				double* o = out.data();
 				forEach(chunks, threads, [&](size_t c) {
 					for (Eigen::Index begin = Eigen::Index(c) * span; begin < std::min(n, Eigen::Index(c + 1) * span); begin += block)
-						combineColumns(o, gk, columnsG.data(), gamma.data(), m, begin, std::min(n, begin + block));
+						kernels.combine(o, gk, columnsG.data(), gamma.data(), m, begin, std::min(n, begin + block));
 				}, 4);
 				for (size_t j = 0; j < m; ++j) velocitiesOut -= gamma[Eigen::Index(j)] * dV[j];
 			}
@@ -418,6 +454,7 @@ namespace solver {
 			size_t                       depth;
 			bool                         chunked;
 			int                          threads;
+			AndersonKernels              kernels;
 			size_t                       count = 0, oldest = 0;
 			Eigen::MatrixXd              gram;
 			std::vector<Eigen::VectorXd> dF, dG, dV;
@@ -552,7 +589,7 @@ namespace solver {
 		rep.joiningPoints            = split ? int(parts.back().size()) : 0;
 		// in domains the vector work between sweeps is shared by the sweeps' threads, in chunks that do not depend on them
 		const int vectorThreads = split ? std::max(1, settings.threads) : 1;
-		Anderson  anderson(size_t(std::max(0, settings.andersonDepth)), split, vectorThreads);
+		Anderson  anderson(size_t(std::max(0, settings.andersonDepth)), split, vectorThreads, settings.vectorKernels);
 		std::vector<size_t> held;
 		held.reserve(points.size());
 		SweepLayout layout(points);

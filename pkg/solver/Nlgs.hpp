@@ -24,6 +24,10 @@ namespace solver {
 	//             restarts Anderson), ended as soon as every law holds.
 	enum class Measure { Velocity, Impulse, Residual, VelocityOrResidual };
 
+	// Anderson's vector work: the widest build the processor runs (AVX2 on x86-64 where it has it), or the baseline
+	// build.  The same bits either way (no fused multiply-add in either); Baseline is for tests and measurements.
+	enum class VectorKernels { Best, Baseline };
+
 	struct Settings {
 		double     tolerance  = 1e-6;
 		Measure    measure    = Measure::Velocity;
@@ -46,6 +50,7 @@ namespace solver {
 		// the same bits.  10,000 points are 6.4 MB, past what the caches of the measured machine hold with the rest.
 		long       prefetchAbove = 10000;
 		int        andersonDepth = 6;   // > 0: Anderson acceleration of the sweep map with this memory
+		VectorKernels vectorKernels = VectorKernels::Best;
 		// Anderson's memory is dropped when a sweep's measure exceeds the last sweep's by more than this factor (>= 1).
 		// Combined iterates are not monotone: with 1 every rise of a fraction of a percent restarted it, and a step could
 		// spend thousands of sweeps restarting on every other one (docs/benchmarks.md, "Anderson's restart").

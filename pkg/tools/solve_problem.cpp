@@ -3,7 +3,7 @@
 // timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
 //                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V]
-//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [history=0|1] [repeat=N]
+//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [kernels=best|baseline] [history=0|1] [repeat=N]
 // Settings not given are the step's own.
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
@@ -87,7 +87,7 @@ void assignSlabs(const Problem& problem, Settings& settings)
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [domains=N] [threads=N] [history=0|1] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [kernels=best|baseline] [domains=N] [threads=N] [history=0|1] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
@@ -113,11 +113,15 @@ int main(int argc, char** argv)
 			else if (key == "relaxation") settings.relaxation = numberOf<double>(key, value);
 			else if (key == "paired") settings.pairedUpdates = numberOf<int>(key, value) != 0;
 			else if (key == "prefetchAbove") settings.prefetchAbove = numberOf<long>(key, value);
+			else if (key == "kernels") {
+				if (value != "best" && value != "baseline") throw std::invalid_argument("kernels=" + value + ": must be best or baseline");
+				settings.vectorKernels = value == "best" ? VectorKernels::Best : VectorKernels::Baseline;
+			}
 			else if (key == "history") settings.recordHistory = numberOf<int>(key, value) != 0;
 			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
 			else if (key == "domains") settings.domains = std::max(1, numberOf<int>(key, value));
 			else if (key == "threads") settings.threads = std::max(1, numberOf<int>(key, value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, domains, threads, history, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, kernels, domains, threads, history, repeat)");
 		}
 		if (settings.domains > 1) assignSlabs(problem, settings);
 		Report                rep;

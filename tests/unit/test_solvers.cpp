@@ -571,6 +571,37 @@ TEST(Solvers, PairedUpdatesGiveTheSameBitsAsOneAtATime)
 		}
 }
 
+TEST(Solvers, AndersonsVectorKernelsGiveTheSameBits)
+{
+	// the widest build of Anderson's passes (AVX2, where this processor has it) and the baseline build: no fused
+	// multiply-add in either, so the same sums to the last bit, and the same iteration (on a processor without AVX2 both
+	// settings run the baseline, and this holds trivially)
+	const Scene base = clusterOnGround(1.0, 0.05, true);
+	for (int depth : { 3, 6 }) {
+		Settings set;
+		set.tolerance     = 1e-10;
+		set.maxSweeps     = 100000;
+		set.measure       = Measure::VelocityOrResidual;
+		set.andersonDepth = depth;
+		set.vectorKernels = VectorKernels::Baseline;
+		Scene        one  = base;
+		const Report r0   = solve(one.bodies, one.points, set);
+		ASSERT_TRUE(r0.converged);
+		ASSERT_GT(r0.sweeps, 12);
+		set.vectorKernels = VectorKernels::Best;
+		Scene        two  = base;
+		const Report r    = solve(two.bodies, two.points, set);
+		EXPECT_EQ(r.sweeps, r0.sweeps);
+		EXPECT_EQ(r.residual, r0.residual);
+		EXPECT_EQ(r.andersonRestarts, r0.andersonRestarts);
+		for (size_t k = 0; k < two.points.size(); ++k) EXPECT_EQ(two.points[k].r, one.points[k].r) << "point " << k;
+		for (size_t k = 0; k < two.bodies.size(); ++k) {
+			EXPECT_EQ(two.bodies[k].v, one.bodies[k].v) << "body " << k;
+			EXPECT_EQ(two.bodies[k].w, one.bodies[k].w) << "body " << k;
+		}
+	}
+}
+
 TEST(Solvers, ThePointsCopiedIntoSweepOrderGiveTheSameBits)
 {
 	Settings set;
