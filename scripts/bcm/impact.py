@@ -448,5 +448,5 @@ def _record(history, t, failed):
 
 
 #: keys of run()'s result that vary between identical runs (measured times)
-TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_solve_proper_s", "time_setup_s",
-               "time_laws_s", "time_python_s")
+TIMING_KEYS = ("wall_time_s", "time_build_s", "time_detection_s", "time_solver_s", "time_solve_proper_s", "time_newton_s",
+               "time_setup_s", "time_laws_s", "time_python_s")
