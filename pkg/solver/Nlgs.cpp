@@ -483,16 +483,20 @@ namespace solver {
 		struct SweepLayout {
 			std::vector<Point>* active;
 			std::vector<Point>  sorted;
-			std::vector<size_t> slot; // slot[i]: where the caller's point i is in *active (empty: the caller's array)
+			std::vector<size_t> slot;     // slot[i]: where the caller's point i is in *active (empty: the caller's array)
+			std::vector<size_t> callerOf; // callerOf[k]: the caller's index of the point at place k of *active
+			std::vector<double> terms;    // per caller's index: the laws' residual terms, computed in *active's order
 			explicit SweepLayout(std::vector<Point>& points) : active(&points) {}
 			Point&       operator[](size_t i) { return (*active)[slot.empty() ? i : slot[i]]; }
 			void         into(std::vector<Point>& points, std::vector<size_t>& order)
 			{
 				sorted.resize(points.size());
 				slot.resize(points.size());
+				callerOf.resize(points.size());
 				for (size_t k = 0; k < order.size(); ++k) {
 					sorted[k]      = points[order[k]];
 					slot[order[k]] = k;
+					callerOf[k]    = order[k];
 				}
 				std::iota(order.begin(), order.end(), 0);
 				active = &sorted;
@@ -502,28 +506,39 @@ namespace solver {
 				if (!slot.empty())
 					for (size_t i = 0; i < points.size(); ++i) points[i] = sorted[slot[i]];
 			}
+			// the caller's index of place k of *active
+			size_t caller(size_t k) const { return callerOf.empty() ? k : callerOf[k]; }
 		};
 
+		// The passes below over all points visit them where they lie (*active's order: in sequence once the points are
+		// copied into the sweep's order, where the caller's order would jump through megabytes at 1,000 cells) and keep
+		// each point's numbers at its caller's index: the same vectors and sums, to the bit.
 		void gather(SweepLayout& points, size_t n, Eigen::VectorXd& x, int threads)
 		{
 			x.resize(Eigen::Index(3 * n));
-			forEach(n, threads, [&](size_t k) { x.segment<3>(Eigen::Index(3 * k)) = points[k].r; });
+			const std::vector<Point>& at = *points.active;
+			forEach(n, threads, [&](size_t k) { x.segment<3>(Eigen::Index(3 * points.caller(k))) = at[k].r; });
 		}
 		void scatter(const Eigen::VectorXd& x, SweepLayout& points, size_t n, int threads)
 		{
-			forEach(n, threads, [&](size_t k) { points[k].r = x.segment<3>(Eigen::Index(3 * k)); });
+			std::vector<Point>& at = *points.active;
+			forEach(n, threads, [&](size_t k) { at[k].r = x.segment<3>(Eigen::Index(3 * points.caller(k))); });
 		}
 
 		// squaredLawResidual(bodies, points, 1), its terms added in the caller's order; chunked (domains), in fixed chunks
 		// of points whose sums are added in order, shared by `threads` threads: the same bits on any number of them
 		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n, bool chunked, int threads)
 		{
+			const std::vector<Point>& at = *points.active;
+			std::vector<double>&      terms = points.terms;
+			terms.resize(n);
+			forEach(n, chunked ? threads : 1, [&](size_t k) { terms[points.caller(k)] = squaredLawResidual(bodies, at[k], 1); });
 			const size_t        span   = chunked ? 512 : std::max<size_t>(n, 1);
 			const size_t        chunks = (n + span - 1) / span;
 			std::vector<double> sums(chunks, 0.);
 			forEach(chunks, chunked ? threads : 1, [&](size_t c) {
 				double sum = 0;
-				for (size_t k = c * span; k < std::min(n, (c + 1) * span); ++k) sum += squaredLawResidual(bodies, points[k], 1);
+				for (size_t k = c * span; k < std::min(n, (c + 1) * span); ++k) sum += terms[k];
 				sums[c] = sum;
 			}, 8);
 			double sum = 0;
