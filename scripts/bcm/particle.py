@@ -127,7 +127,10 @@ def _cell_body(vertices, faces, material, color):
     b.shape.GetVolume()  # YADE's initialisation: hull, facets for display; reorders the vertices
     if b.shape.GetOri().angularDistance(Quaternion(1, 0, 0, 0)) < 1e-9:
         exact = np.array(local)
-        b.shape.v = [Vector3(*exact[np.argmin(np.linalg.norm(exact - np.array(list(v)), axis=1))]) for v in b.shape.v]
+        # each of YADE's vertices replaced by the nearest exact one (all distances at once: one array, not one per vertex)
+        yade = np.array([tuple(v) for v in b.shape.v])
+        nearest = np.argmin(np.linalg.norm(exact[None, :, :] - yade[:, None, :], axis=2), axis=1)
+        b.shape.v = [Vector3(*exact[k]) for k in nearest]
         b.state.mass = material.density * mp["volume"]
         b.state.inertia = Vector3(*mp["principal_moments"]) * material.density
         b.state.ori = Quaternion(*mp["orientation"])
@@ -151,10 +154,10 @@ def _interface_phys(m1, m2):
                                plastic="plastic" in (m1.law, m2.law), pointFailure="point" in (m1.failure, m2.failure))
 
 
-def _to_local(body, points):
-    """World points -> body frame, vectorised."""
-    R = np.array(body.state.ori.toRotationMatrix())
-    return (np.asarray(points) - np.array(body.state.pos)) @ R
+def _to_local(frame, points):
+    """World points -> body frame, vectorised; frame = (rotation matrix, position) of the body as arrays."""
+    R, pos = frame
+    return (np.asarray(points) - pos) @ R
 
 
 def _populate_scene(tess, to_world, material):
@@ -165,6 +168,8 @@ def _populate_scene(tess, to_world, material):
         bodies.append(b)
         dropped += lost
     ids = O.bodies.append(bodies)
+    # each cell's frame as arrays, once (converting YADE's matrices cost ~60 us a time, per interface and side)
+    frames = [(np.array(b.state.ori.toRotationMatrix()), np.array(b.state.pos)) for b in bodies]
     interfaces = []
     for itf in tess["interfaces"]:
         a, c = itf["cells"]
@@ -172,10 +177,10 @@ def _populate_scene(tess, to_world, material):
         polygon = to_world(np.array(itf["polygon"]))
         centroid = to_world(np.array([itf["centroid"]]))[0]
         normal = to_world(np.array([itf["normal"]]), rotate_only=True)[0]
-        R1 = np.array(b1.state.ori.toRotationMatrix())
-        geom = BondedInterfaceGeom(area=itf["area"], polygon1=[Vector3(*p) for p in _to_local(b1, polygon)],
-                                   normal1=Vector3(*(normal @ R1)), centroid1=Vector3(*_to_local(b1, [centroid])[0]),
-                                   centroid2=Vector3(*_to_local(b2, [centroid])[0]))
+        R1 = frames[a][0]
+        geom = BondedInterfaceGeom(area=itf["area"], polygon1=[Vector3(*p) for p in _to_local(frames[a], polygon)],
+                                   normal1=Vector3(*(normal @ R1)), centroid1=Vector3(*_to_local(frames[a], [centroid])[0]),
+                                   centroid2=Vector3(*_to_local(frames[c], [centroid])[0]))
         native.insert_interaction(ids[a], ids[c], geom, _interface_phys(b1.mat, b2.mat))
         interfaces.append(Interface(ids[a], ids[c], itf["area"], tuple(normal), tuple(centroid), [tuple(p) for p in polygon]))
     stats = {"tiny_faces_dropped": tess["tiny_faces_dropped"], "vertices_merged_for_yade": dropped}
