@@ -49,6 +49,13 @@ namespace solver {
 		return naturalResidual(p, localVelocity(bodies, p) + p.shift, rhoScale / p.W(0, 0)).squaredNorm();
 	}
 
+	double referenceSquared(const std::vector<Point>& points, double velocityFloor)
+	{
+		double sum = 0;
+		for (const Point& p : points) sum += p.uRef.squaredNorm() + velocityFloor * velocityFloor;
+		return sum;
+	}
+
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points, double rhoScale)
 	{
 		double sum = 0;

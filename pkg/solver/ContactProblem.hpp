@@ -116,6 +116,9 @@ namespace solver {
 	// (Signorini, Coulomb or the cohesive caps), independent of ρ > 0 to first order.
 	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho);
 
+	// The denominator of the velocity measures: Σ (|u_ref,α|² + floor²) over the points, in their order.
+	double referenceSquared(const std::vector<Point>& points, double velocityFloor);
+
 	// |e_α|², e_α the natural residual of point α's law at the bodies' present velocities with ρ_α = rhoScale / W_α,nn
 	// (its step in units of the point's compliance); and its sum over the points, in their order.
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const Point& p, double rhoScale);

@@ -487,7 +487,6 @@ namespace solver {
 			std::vector<size_t> callerOf; // callerOf[k]: the caller's index of the point at place k of *active
 			std::vector<double> terms;    // per caller's index: the laws' residual terms, computed in *active's order
 			explicit SweepLayout(std::vector<Point>& points) : active(&points) {}
-			Point&       operator[](size_t i) { return (*active)[slot.empty() ? i : slot[i]]; }
 			void         into(std::vector<Point>& points, std::vector<size_t>& order)
 			{
 				sorted.resize(points.size());
@@ -593,8 +592,7 @@ namespace solver {
 		if (settings.baseOrder.size() == points.size()) order = settings.baseOrder;
 		std::mt19937 rng(settings.seed);
 		rep.converged   = false;
-		double velocity = 0;
-		for (const Point& p : points) velocity += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
+		const double velocity = referenceSquared(points, settings.velocityFloor);
 		Eigen::VectorXd x, g, nxt, velocities, nextVelocities;
 		bool            scattered = false; // the points' impulses are nxt's
 		double          lastResidual = 1e300;

@@ -280,8 +280,7 @@ namespace solver {
 		if (points.empty()) return rep;
 		Workspace& w = *ws;
 		w.setUp(free, points, set);
-		double denominator = 0;
-		for (const Point& p : points) denominator += p.uRef.squaredNorm() + set.velocityFloor * set.velocityFloor;
+		const double denominator = referenceSquared(points, set.velocityFloor);
 		auto residual = [&]() {
 			const double sum = squaredLawResidual(bodies, points, set.rho);
 			rep.updates += long(points.size());

@@ -131,9 +131,7 @@ int main(int argc, char** argv)
 		// the laws' residual at the warm start, before any sweep, in the units of the solver's measure (how far from
 		// solved the last step's impulses leave this one)
 		applyAllImpulses(bodies, problem.bodies, points);
-		double reference = 0;
-		for (const Point& p : points) reference += p.uRef.squaredNorm() + settings.velocityFloor * settings.velocityFloor;
-		const double startResidual = std::sqrt(squaredLawResidual(bodies, points, 1) / std::max(reference, 1e-300));
+		const double startResidual = std::sqrt(squaredLawResidual(bodies, points, 1) / std::max(referenceSquared(points, settings.velocityFloor), 1e-300));
 		for (int k = 0; k < repeat; ++k) {
 			bodies        = problem.bodies;
 			points        = problem.points;
