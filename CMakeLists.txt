@@ -107,6 +107,7 @@ add_library(bcm_core STATIC
   pkg/geometry/CellPairContact.cpp
   pkg/solver/ContactProblem.cpp
   pkg/solver/Nlgs.cpp
+  pkg/solver/LawResidual.cpp
   pkg/solver/ProximalNewton.cpp
   pkg/solver/RigidAggregate.cpp
   pkg/solver/InnerImpulses.cpp
@@ -134,7 +135,7 @@ endif()
 # boundary): a call between them is then direct, and may be inlined, instead of an interposable call through
 # the PLT (the local solves are called once or twice per point update).  Measured in docs/benchmarks.md.
 set_source_files_properties(pkg/law/LocalSolvers.cpp pkg/law/InterfaceLaw.cpp pkg/solver/ContactProblem.cpp
-                            pkg/solver/Nlgs.cpp pkg/solver/ProximalNewton.cpp
+                            pkg/solver/Nlgs.cpp pkg/solver/LawResidual.cpp pkg/solver/ProximalNewton.cpp
                             PROPERTIES COMPILE_OPTIONS "-O3;-fvisibility=hidden;-fvisibility-inlines-hidden")
 
 # ---------------------------------------------------------------- the YADE plug-in

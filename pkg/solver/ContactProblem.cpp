@@ -46,7 +46,8 @@ namespace solver {
 
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const Point& p, double rhoScale)
 	{
-		return naturalResidual(p, localVelocity(bodies, p) + p.shift, rhoScale / p.W(0, 0)).squaredNorm();
+		const Caps caps = capsOf(p, p.r[0]);
+		return squaredLawResidual(bodies[p.a], bodies[p.b], p.ra, p.rb, p.frame, p.shift, p.r, rhoScale / p.W(0, 0), caps.tension, caps.shear);
 	}
 
 	double referenceSquared(const std::vector<Point>& points, double velocityFloor)

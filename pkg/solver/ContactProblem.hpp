@@ -3,6 +3,8 @@
 // Pure C++; the YADE engine (MoreauJeanSolver) fills these and reads the result.
 #pragma once
 #include "law/LocalSolvers.hpp"
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace bcm {
@@ -119,8 +121,28 @@ namespace solver {
 	// The denominator of the velocity measures: Σ (|u_ref,α|² + floor²) over the points, in their order.
 	double referenceSquared(const std::vector<Point>& points, double velocityFloor);
 
-	// |e_α|², e_α the natural residual of point α's law at the bodies' present velocities with ρ_α = rhoScale / W_α,nn
-	// (its step in units of the point's compliance); and its sum over the points, in their order.
+	// |e|² for the natural residual e of a point's law at the velocities of its bodies A and B: with u = Rᵀ(relative
+	// velocity) + shift and z = r - ρu, e = (r - P(z))/ρ, P the projection on r_n >= -tension, |r_t| <= shear.
+	// Written out operation by operation (no branch: where a point lies against its caps changes from point to point):
+	// the four-lane build of the laws' residual (LawResidual.hpp) repeats these operations lane by lane, to the bit.
+	inline double squaredLawResidual(const BodyDofs& A, const BodyDofs& B, const Vec3& ra, const Vec3& rb, const Mat3& frame, const Vec3& shift,
+	                                 const Vec3& r, double rho, double tension, double shear)
+	{
+		const double relative[3] = { (B.v[0] + (B.w[1] * rb[2] - B.w[2] * rb[1])) - (A.v[0] + (A.w[1] * ra[2] - A.w[2] * ra[1])),
+			                     (B.v[1] + (B.w[2] * rb[0] - B.w[0] * rb[2])) - (A.v[1] + (A.w[2] * ra[0] - A.w[0] * ra[2])),
+			                     (B.v[2] + (B.w[0] * rb[1] - B.w[1] * rb[0])) - (A.v[2] + (A.w[0] * ra[1] - A.w[1] * ra[0])) };
+		double z[3];
+		for (int i = 0; i < 3; ++i) {
+			const double u = ((frame(0, i) * relative[0] + frame(1, i) * relative[1]) + frame(2, i) * relative[2]) + shift[i];
+			z[i]           = r[i] - rho * u;
+		}
+		const double t     = std::sqrt(z[1] * z[1] + z[2] * z[2]);
+		const double scale = std::min(1., shear / std::max(1e-300, t)); // 1 inside the disk, shear/|z_t| outside (0 if shear = 0)
+		const double e0 = (r[0] - std::max(-tension, z[0])) / rho, e1 = (r[1] - z[1] * scale) / rho, e2 = (r[2] - z[2] * scale) / rho;
+		return (e0 * e0 + e1 * e1) + e2 * e2;
+	}
+	// The same for point p with ρ = rhoScale / W_nn (its step in units of the point's compliance) and its caps at its
+	// impulse (capsOf); and its sum over the points, in their order.
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const Point& p, double rhoScale);
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const std::vector<Point>& points, double rhoScale);
 

@@ -1,4 +1,5 @@
 #include "Nlgs.hpp"
+#include "LawResidual.hpp"
 #include "law/InterfaceLaw.hpp"
 #include <algorithm>
 #include <cmath>
@@ -486,6 +487,7 @@ namespace solver {
 			std::vector<size_t> slot;     // slot[i]: where the caller's point i is in *active (empty: the caller's array)
 			std::vector<size_t> callerOf; // callerOf[k]: the caller's index of the point at place k of *active
 			std::vector<double> terms;    // per caller's index: the laws' residual terms, computed in *active's order
+			std::optional<LawResidual> laws; // the laws' residual test, in the caller's order: made at the solve's first test
 			explicit SweepLayout(std::vector<Point>& points) : active(&points) {}
 			void         into(std::vector<Point>& points, std::vector<size_t>& order)
 			{
@@ -525,21 +527,24 @@ namespace solver {
 		}
 
 		// squaredLawResidual(bodies, points, 1), its terms added in the caller's order; chunked (domains), in fixed chunks
-		// of points whose sums are added in order, shared by `threads` threads: the same bits on any number of them
-		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n, bool chunked, int threads)
+		// of points whose sums are added in order, shared by `threads` threads: the same bits on any number of them.
+		// The impulses are read from `impulses` (3 per point, caller's order: the sweep's result as gathered for Anderson)
+		// if given, else gathered from the points.
+		double lawResidual(const std::vector<BodyDofs>& bodies, SweepLayout& points, size_t n, bool chunked, int threads, const Eigen::VectorXd* impulses,
+		                   VectorKernels kernels)
 		{
 			const std::vector<Point>& at = *points.active;
-			std::vector<double>&      terms = points.terms;
-			terms.resize(n);
-			forEach(n, chunked ? threads : 1, [&](size_t k) { terms[points.caller(k)] = squaredLawResidual(bodies, at[k], 1); });
+			if (!points.laws || points.laws->size() != n)
+				points.laws.emplace(n, [&](size_t i) -> const Point& { return at[points.slot.empty() ? i : points.slot[i]]; }, kernels == VectorKernels::Best);
+			Eigen::VectorXd gathered;
+			if (!impulses) {
+				gather(points, n, gathered, threads);
+				impulses = &gathered;
+			}
 			const size_t        span   = chunked ? 512 : std::max<size_t>(n, 1);
 			const size_t        chunks = (n + span - 1) / span;
 			std::vector<double> sums(chunks, 0.);
-			forEach(chunks, chunked ? threads : 1, [&](size_t c) {
-				double sum = 0;
-				for (size_t k = c * span; k < std::min(n, (c + 1) * span); ++k) sum += terms[k];
-				sums[c] = sum;
-			}, 8);
+			forEach(chunks, chunked ? threads : 1, [&](size_t c) { sums[c] = points.laws->sum(bodies, impulses->data(), c * span, std::min(n, (c + 1) * span)); }, 8);
 			double sum = 0;
 			for (double x : sums) sum += x;
 			return sum;
@@ -647,7 +652,7 @@ namespace solver {
 			                      : paired ? paired->sweep(bodies, *layout.active, order, settings, rep.updates)
 			                               : sweepOnce(bodies, *layout.active, order, backward, settings, held, rep.updates);
 			if (settings.measure != Measure::Impulse) size = velocity;
-			if (settings.measure == Measure::Residual) change = lawResidual(bodies, layout, n, split, vectorThreads);
+			if (settings.measure == Measure::Residual) change = lawResidual(bodies, layout, n, split, vectorThreads, nullptr, settings.vectorKernels);
 			rep.sweeps   = sweep + 1;
 			rep.residual = size > 0 ? std::sqrt(change / size) : std::sqrt(change);
 			if (settings.recordHistory) {
@@ -659,8 +664,11 @@ namespace solver {
 				rep.converged = true;
 				break;
 			}
+			// Anderson's step below reads the sweep's impulses: gathered first, the laws' residual reads them there
+			const bool accelerate = settings.andersonDepth > 0 && sweep + 1 < settings.maxSweeps;
+			if (accelerate) gather(layout, n, g, vectorThreads);
 			if (settings.measure == Measure::VelocityOrResidual && sweep % std::max(1, settings.residualEvery) == 0) {
-				const double sum  = lawResidual(bodies, layout, n, split, vectorThreads);
+				const double sum  = lawResidual(bodies, layout, n, split, vectorThreads, accelerate ? &g : nullptr, settings.vectorKernels);
 				const double laws = velocity > 0 ? std::sqrt(sum / velocity) : std::sqrt(sum);
 				if (settings.recordHistory) rep.lawHistory.back() = laws;
 				if (laws <= settings.tolerance) {
@@ -669,14 +677,13 @@ namespace solver {
 					break;
 				}
 			}
-			if (settings.andersonDepth > 0 && sweep + 1 < settings.maxSweeps) { // the last iterate stays a sweep's (feasible)
+			if (accelerate) { // the last iterate stays a sweep's (feasible)
 				// a clearly increasing residual means the combination misleads: start the memory afresh
 				if (rep.residual > settings.andersonRestart * lastResidual) {
 					anderson.restart();
 					++rep.andersonRestarts;
 				}
 				lastResidual              = rep.residual;
-				gather(layout, n, g, vectorThreads);
 				gatherVelocities(bodies, velocities);
 				anderson.next(x, g, nxt, velocities, nextVelocities);
 				scatter(nxt, layout, n, vectorThreads);

@@ -1,9 +1,12 @@
 // The step solvers (NLGS and proximal Newton) on small scenes with closed-form answers, and against
 // each other: a resting stack, a pulled bonded pair, a bonded cluster hit from below.
+#include "solver/LawResidual.hpp"
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
 #include "solver/ProximalNewton.hpp"
+#include <cmath>
 #include <fstream>
+#include <random>
 #include <gtest/gtest.h>
 #include <set>
 #include <sstream>
@@ -626,5 +629,48 @@ TEST(Solvers, ThePointsCopiedIntoSweepOrderGiveTheSameBits)
 		EXPECT_EQ(r.residual, r0.residual) << after;
 		for (size_t k = 0; k < s.points.size(); ++k) EXPECT_EQ(s.points[k].r, never.points[k].r) << "point " << k << " after " << after;
 		for (size_t k = 0; k < s.bodies.size(); ++k) EXPECT_EQ(s.bodies[k].v, never.bodies[k].v) << "body " << k << " after " << after;
+	}
+}
+
+TEST(Solvers, TheLawResidualsFourLaneBuildGivesTheScalarSumsBits)
+{
+	// cohesive points (inside and outside their caps) and Signorini–Coulomb ones (pressed, pulled: shear 0), random
+	// velocities and impulses: the laws' residual test as NLGS runs it (four lanes where the processor has AVX2, the
+	// scalar build otherwise) against the sum of the points' own terms, over ranges that start and end inside a block
+	Scene            s = clusterOnGround(1.0, 0.05, false);
+	std::mt19937     rng(7);
+	std::normal_distribution<double> normal;
+	for (BodyDofs& b : s.bodies)
+		if (!b.fixed) b.v += Vec3(normal(rng), normal(rng), normal(rng)), b.w = Vec3(normal(rng), normal(rng), normal(rng));
+	for (Point& p : s.points) {
+		p.r     = 0.05 * Vec3(normal(rng), normal(rng), normal(rng));
+		p.shift = Vec3(normal(rng), normal(rng), normal(rng));
+		p.W(0, 0) *= 1 + 0.1 * std::abs(normal(rng)); // not the cubes' round numbers: ρ = 1/W_nn inexact
+	}
+	s.points.pop_back(); // the last block partly empty
+	const size_t n = s.points.size();
+	ASSERT_GT(n % 4, 0u);
+	std::vector<double> impulses(3 * n);
+	for (size_t i = 0; i < n; ++i)
+		for (int c = 0; c < 3; ++c) impulses[3 * i + c] = s.points[i].r[c];
+	const LawResidual lanes(n, [&](size_t i) -> const Point& { return s.points[i]; }, true), scalar(n, [&](size_t i) -> const Point& { return s.points[i]; }, false);
+	int coulombUnloaded = 0;
+	for (const Point& p : s.points) coulombUnloaded += p.law == Law::SignoriniCoulomb && p.r[0] <= 0;
+	ASSERT_GT(coulombUnloaded, 0);
+	std::vector<double> fromLanes(n), fromScalar(n);
+	lanes.terms(s.bodies, impulses.data(), 0, n, fromLanes.data());
+	scalar.terms(s.bodies, impulses.data(), 0, n, fromScalar.data());
+	for (size_t i = 0; i < n; ++i) {
+		const double expected = squaredLawResidual(s.bodies, s.points[i], 1);
+		ASSERT_TRUE(std::isfinite(expected));
+		EXPECT_EQ(fromScalar[i], expected) << "point " << i;
+		EXPECT_EQ(fromLanes[i], expected) << "point " << i;
+	}
+	for (auto [begin, end] : std::vector<std::pair<size_t, size_t>> { { 0, n }, { 1, n - 2 }, { 3, 9 }, { 5, 6 } }) {
+		double expected = 0;
+		for (size_t i = begin; i < end; ++i) expected += squaredLawResidual(s.bodies, s.points[i], 1);
+		EXPECT_GT(expected, 0);
+		EXPECT_EQ(scalar.sum(s.bodies, impulses.data(), begin, end), expected) << begin << ", " << end;
+		EXPECT_EQ(lanes.sum(s.bodies, impulses.data(), begin, end), expected) << begin << ", " << end;
 	}
 }
