@@ -96,4 +96,21 @@ public:
 };
 REGISTER_SERIALIZABLE(CellPlaneGeom);
 
+// The solver's geometry classes recognised by YADE's class index (one virtual call and integer comparisons) instead of
+// dynamic_cast, which across shared libraries walks the hierarchy comparing type names: the engine, the functors and the
+// fragments' checks look at every interaction several times a step (~2 % of a slow impact's time).  nullptr if `g` is
+// none of them.
+inline bool isCellContactGeom(const IGeom* g)
+{
+	if (!g) return false;
+	const int k = g->getClassIndex();
+	return k == CellContactGeom::getClassIndexStatic() || k == BondedInterfaceGeom::getClassIndexStatic() || k == CellCellGeom::getClassIndexStatic()
+	        || k == CellPlaneGeom::getClassIndexStatic();
+}
+inline bool                    isCellPlaneGeom(const IGeom* g) { return g && g->getClassIndex() == CellPlaneGeom::getClassIndexStatic(); }
+inline CellContactGeom*        asCellContactGeom(IGeom* g) { return isCellContactGeom(g) ? static_cast<CellContactGeom*>(g) : nullptr; }
+inline const CellContactGeom*  asCellContactGeom(const IGeom* g) { return isCellContactGeom(g) ? static_cast<const CellContactGeom*>(g) : nullptr; }
+inline BondedInterfaceGeom*    asBondedInterfaceGeom(IGeom* g) { return g && g->getClassIndex() == BondedInterfaceGeom::getClassIndexStatic() ? static_cast<BondedInterfaceGeom*>(g) : nullptr; }
+inline CellCellGeom*           asCellCellGeom(IGeom* g) { return g && g->getClassIndex() == CellCellGeom::getClassIndexStatic() ? static_cast<CellCellGeom*>(g) : nullptr; }
+
 } // namespace yade

@@ -78,4 +78,16 @@ public:
 };
 REGISTER_SERIALIZABLE(BondedInterfacePhys);
 
+// The solver's physics classes by YADE's class index, as asCellContactGeom (CellContactGeom.hpp): nullptr if `p` is none.
+inline bool isCellContactPhys(const IPhys* p)
+{
+	if (!p) return false;
+	const int k = p->getClassIndex();
+	return k == CellContactPhys::getClassIndexStatic() || k == BondedInterfacePhys::getClassIndexStatic();
+}
+inline bool                       isBondedInterfacePhys(const IPhys* p) { return p && p->getClassIndex() == BondedInterfacePhys::getClassIndexStatic(); }
+inline CellContactPhys*           asCellContactPhys(IPhys* p) { return isCellContactPhys(p) ? static_cast<CellContactPhys*>(p) : nullptr; }
+inline BondedInterfacePhys*       asBondedInterfacePhys(IPhys* p) { return isBondedInterfacePhys(p) ? static_cast<BondedInterfacePhys*>(p) : nullptr; }
+inline const BondedInterfacePhys* asBondedInterfacePhys(const IPhys* p) { return isBondedInterfacePhys(p) ? static_cast<const BondedInterfacePhys*>(p) : nullptr; }
+
 } // namespace yade

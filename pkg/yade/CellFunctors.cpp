@@ -87,7 +87,7 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::detect(const Polyhedra& a, const P
 	}
 	const Real speed = (st2.vel - st1.vel).norm() + st1.angVel.norm() * reach1 + st2.angVel.norm() * reach2;
 	const Real alert = alertDistanceOf(alertDistance, alertSteps, scene->dt, speed, size);
-	auto*      cc    = dynamic_cast<CellCellGeom*>(&g);
+	auto*      cc    = asCellCellGeom(&g);
 	if (g.points1.empty() && g.separatingAxis.squaredNorm() > 0) {
 		// apart last time: if the axis that showed it still shows them more than the alert distance apart, they
 		// do not touch (any axis bounds their distance from below), which is what the full search would find
@@ -141,8 +141,8 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 	// checked fragment's check needs its points where they are; so are its cracks: the step may be solved again
 	// with its cells free, and the check reads their gaps)
 	const bool oneRigidBody = I->geom && solver && solver->inOneRigidFragment(id1, id2);
-	if (auto* g = dynamic_cast<BondedInterfaceGeom*>(I->geom.get())) {
-		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
+	if (auto* g = asBondedInterfaceGeom(I->geom.get())) {
+		auto* phys = asBondedInterfacePhys(I->phys.get());
 		if (phys && phys->failed) {
 			if (oneRigidBody && !solver->inOneCheckedFragment(id1, id2)) return true;
 			// a failed interface is an ordinary contact of its two cells; it stays an interaction (points may be none)
@@ -153,7 +153,7 @@ bool Ig2_Polyhedra_Polyhedra_CellContactGeom::go(
 	}
 	if (solver && same(solver->fragmentOf)) return false; // same intact fragment
 	if (oneRigidBody) return true;
-	shared_ptr<CellCellGeom> g = YADE_PTR_DYN_CAST<CellCellGeom>(I->geom);
+	shared_ptr<CellCellGeom> g = asCellCellGeom(I->geom.get()) ? YADE_PTR_CAST<CellCellGeom>(I->geom) : nullptr;
 	const bool               fresh = !g;
 	if (fresh) g = shared_ptr<CellCellGeom>(new CellCellGeom);
 	const bool touching = detect(a, b, st1, st2, *g, 0);
@@ -216,7 +216,7 @@ bool Ig2_Polyhedra_Wall_CellPlaneGeom::go(
 	const Real alert = alertDistanceOf(alertDistance, alertSteps, scene->dt, fastest, size);
 	Vector3r   n     = Vector3r::Zero();
 	n[axis]          = -side; // from the cell towards the wall
-	shared_ptr<CellPlaneGeom> g = YADE_PTR_DYN_CAST<CellPlaneGeom>(I->geom);
+	shared_ptr<CellPlaneGeom> g = isCellPlaneGeom(I->geom.get()) ? YADE_PTR_CAST<CellPlaneGeom>(I->geom) : nullptr;
 	const std::vector<int>    chosen = bcm::geometry::planeContactVertices(d, x, n, alert, maxPoints, g ? g->keys : std::vector<int>());
 	if (chosen.empty() && !force && !I->isReal()) return false; // a real one ends through the Law2 functor
 	if (!g) {
@@ -246,7 +246,7 @@ void Ip2_BondedCellMat_BondedCellMat_CellContactPhys::go(const shared_ptr<Materi
 	const auto& a = static_cast<const BondedCellMat&>(*m1);
 	const auto& b = static_cast<const BondedCellMat&>(*m2);
 	auto        p = shared_ptr<CellContactPhys>(new CellContactPhys);
-	if (dynamic_cast<CellPlaneGeom*>(I->geom.get())) {
+	if (isCellPlaneGeom(I->geom.get())) {
 		p->mu = b.mu;
 		p->en = b.en;
 		p->et = b.et;

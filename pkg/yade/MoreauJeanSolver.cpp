@@ -595,13 +595,13 @@ void MoreauJeanSolver::action()
 			return std::make_pair(x->getId1(), x->getId2()) < std::make_pair(y->getId1(), y->getId2());
 		});
 		for (const auto& I : interactions) {
-			auto* geom = dynamic_cast<CellContactGeom*>(I->geom.get());
-			auto* phys = dynamic_cast<CellContactPhys*>(I->phys.get());
+			auto* geom = asCellContactGeom(I->geom.get());
+			auto* phys = asCellContactPhys(I->phys.get());
 			if (!geom || !phys || geom->points1.empty()) continue;
 			const Body::id_t a = I->getId1(), b = I->getId2();
 			if (!steps[a].dynamic && !steps[b].dynamic) continue;
 			const int sa = solverIndex[a], sb = solverIndex[b];
-			auto* bonded = dynamic_cast<BondedInterfacePhys*>(phys);
+			auto* bonded = asBondedInterfacePhys(phys);
 			if (bonded && bonded->failed) bonded = nullptr;
 			if (bonded && bonded->openings.size() != geom->points1.size()) { // a new interface: its points' state
 				bonded->openings.assign(geom->points1.size(), 0);
@@ -625,7 +625,7 @@ void MoreauJeanSolver::action()
 				}
 				continue;
 			}
-			Group grp { geom, phys, bonded, dynamic_cast<CellPlaneGeom*>(geom) != nullptr, points.size(), 0, {}, a, b };
+			Group grp { geom, phys, bonded, isCellPlaneGeom(geom), points.size(), 0, {}, a, b };
 			const bool   extrapolate = bonded && warmStartOrder == 2 && phys->olderImpulses.size() == phys->impulses.size();
 			const size_t known       = warmStart ? std::min(phys->impulses.size(), phys->impulseKeys.size()) : 0;
 			// last step's impulse of the point with this key (the last one stored under it), -1 if none: a few points per
@@ -1028,7 +1028,7 @@ void MoreauJeanSolver::updateFragments()
 	bcm::DisjointSets sets(nb);
 	std::vector<bool> cell(nb, false);
 	for (const auto& I : *scene->interactions) {
-		auto* phys = dynamic_cast<BondedInterfacePhys*>(I->phys.get());
+		auto* phys = asBondedInterfacePhys(I->phys.get());
 		if (!phys) continue;
 		cell[I->getId1()] = cell[I->getId2()] = true;
 		if (!phys->failed) sets.unite(I->getId1(), I->getId2());

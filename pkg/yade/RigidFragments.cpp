@@ -52,7 +52,7 @@ void MoreauJeanSolver::chooseIntactFragments()
 	// nowhere else) carries nothing then, which its law admits at u = 0 (the check sees to restitution).  Not
 	// eligible: an interface that would fail at once, or one with failed points (per-point failure).
 	for (const auto& I : *scene->interactions) {
-		const auto* phys = dynamic_cast<const BondedInterfacePhys*>(I->phys.get());
+		const auto* phys = asBondedInterfacePhys(static_cast<const IPhys*>(I->phys.get()));
 		if (!I->isReal() || !phys) continue;
 		const Body::id_t a = I->getId1(), b = I->getId2();
 		if (size_t(std::max(a, b)) >= nb || fragmentOf[a] < 0 || fragmentOf[a] != fragmentOf[b]) continue;
@@ -60,7 +60,7 @@ void MoreauJeanSolver::chooseIntactFragments()
 		bool holds = phys->Gfn > 0 && phys->Gft > 0; // (with no fracture energy it fails at its first decision)
 		for (size_t k = 0; holds && k < phys->failedPoints.size(); ++k) holds = !phys->failedPoints[k];
 		if (!holds) eligible[size_t(fragmentOf[a])] = 0;
-		const auto*             geom    = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		const auto*             geom    = asCellContactGeom(static_cast<const IGeom*>(I->geom.get()));
 		const size_t            points  = geom ? geom->points1.size() : 0;
 		const bool              stated  = phys->openings.size() == points && phys->slips.size() == points; // else none has moved yet
 		const bcm::law::Reading reading = phys->plastic ? bcm::law::Reading::Plastic : bcm::law::Reading::Reversible;
@@ -108,7 +108,7 @@ void MoreauJeanSolver::chooseQuietFragments()
 	auto              find = [&](int f) { return clusters.find(f); };
 	std::map<std::pair<Body::id_t, int>, std::vector<Vector3r>> normals; // (cell, fragment) -> normals towards the cell
 	for (const auto& I : *scene->interactions) {
-		const auto* geom = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		const auto* geom = asCellContactGeom(static_cast<const IGeom*>(I->geom.get()));
 		if (!I->isReal() || !geom || geom->points1.empty()) continue;
 		const Body::id_t ids[2] = { I->getId1(), I->getId2() };
 		if (size_t(std::max(ids[0], ids[1])) >= nb || fragmentOf[ids[0]] == fragmentOf[ids[1]]) continue;
@@ -136,7 +136,7 @@ void MoreauJeanSolver::chooseQuietFragments()
 	auto clusterOf = [&](Body::id_t id) { return size_t(id) < nb && fragmentOf[id] >= 0 ? find(fragmentOf[id]) : -1; };
 	const Real h   = scene->dt;
 	for (const auto& I : *scene->interactions) {
-		const auto* geom = dynamic_cast<const CellContactGeom*>(I->geom.get());
+		const auto* geom = asCellContactGeom(static_cast<const IGeom*>(I->geom.get()));
 		if (!I->isReal() || !geom || geom->points1.empty()) continue;
 		const int c1 = clusterOf(I->getId1()), c2 = clusterOf(I->getId2());
 		if (c1 == c2 || (c1 >= 0 && !clusterMovable[c1] && c2 >= 0 && !clusterMovable[c2])) continue;
