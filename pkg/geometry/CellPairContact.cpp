@@ -23,67 +23,92 @@ namespace geometry {
 		// happens to be triangulated (YADE's triangulation is not reproducible run to run).
 		using Faces = ShapeFaces;
 
-		Faces facesOf(const ConvexShape& s)
+		// The faces' normals and offsets from the shape's present vertices and its face topology: the same operations
+		// in the same order whether the topology was found on these vertices or kept from a rotated copy of them.
+		Faces facesFrom(const ConvexShape& s, const FaceTopology& t)
 		{
-			// This runs for every pair of cells near contact, every step: sorted vectors instead of sets and maps,
-			// and each vertex's angle computed once instead of in every comparison (the same values, the same order).
-			Faces                         out;
-			std::vector<int>              faceOfTriangle(s.triangles.size(), -1);
-			std::vector<Vec3>             rough;
-			std::vector<std::vector<int>> members;
-			for (size_t t = 0; t < s.triangles.size(); ++t) {
-				const auto& tr = s.triangles[t];
-				const Vec3  n  = (s.vertices[tr[1]] - s.vertices[tr[0]]).cross(s.vertices[tr[2]] - s.vertices[tr[0]]).normalized();
-				int         f  = -1;
-				for (size_t k = 0; k < rough.size() && f < 0; ++k)
-					if (rough[k].dot(n) > 1 - 1e-10) f = int(k);
-				if (f < 0) {
-					f = int(rough.size());
-					rough.push_back(n);
-					members.emplace_back();
-				}
-				faceOfTriangle[t] = f;
-				members[f].insert(members[f].end(), tr.begin(), tr.end());
-			}
-			std::vector<double> angle(s.vertices.size());
-			for (size_t f = 0; f < rough.size(); ++f) {
-				std::vector<int>& ids = members[f];
-				std::sort(ids.begin(), ids.end()); // ascending: canonical
-				ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+			Faces out;
+			out.normals.reserve(t.faces.size());
+			out.offsets.reserve(t.faces.size());
+			for (const FaceTopology::Face& f : t.faces) {
 				Vec3 c = Vec3::Zero();
-				for (int v : ids) c += s.vertices[v];
-				c /= double(ids.size());
-				const Vec3 e1 = (s.vertices[ids[0]] - c).normalized(), e2 = rough[f].cross(e1);
-				// angles in [0, 2π) measured from the first vertex: a fan from ids[0] then spans the polygon
-				for (size_t k = 1; k < ids.size(); ++k) {
-					const Vec3   d = s.vertices[ids[k]] - c;
-					const double t = std::atan2(d.dot(e2), d.dot(e1));
-					angle[ids[k]]  = t < 0 ? t + 2 * M_PI : t;
-				}
-				std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) { return angle[a] < angle[b]; });
-				Vec3 area = Vec3::Zero();
+				for (int v : f.ascending) c += s.vertices[size_t(v)];
+				c /= double(f.ascending.size());
+				const std::vector<int>& ids  = f.fan;
+				Vec3                    area = Vec3::Zero();
 				for (size_t k = 1; k + 1 < ids.size(); ++k) area += (s.vertices[ids[k]] - s.vertices[ids[0]]).cross(s.vertices[ids[k + 1]] - s.vertices[ids[0]]);
-				out.normals.push_back(area.norm() > 0 ? Vec3(area.normalized()) : rough[f]);
+				const auto& tr = s.triangles[size_t(f.firstTriangle)];
+				out.normals.push_back(area.norm() > 0 ? Vec3(area.normalized())
+				                                      : Vec3((s.vertices[tr[1]] - s.vertices[tr[0]]).cross(s.vertices[tr[2]] - s.vertices[tr[0]]).normalized()));
 				out.offsets.push_back(out.normals.back().dot(c));
 			}
-			// each triangle side with its face; a side between two triangles of one face is a diagonal
-			std::vector<std::array<int, 3>> sides;
-			sides.reserve(3 * s.triangles.size());
-			for (size_t t = 0; t < s.triangles.size(); ++t)
-				for (int k = 0; k < 3; ++k) {
-					const int a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
-					sides.push_back({ std::min(a, b), std::max(a, b), faceOfTriangle[t] });
-				}
-			std::sort(sides.begin(), sides.end());
-			for (size_t i = 0; i < sides.size();) {
-				size_t j = i + 1;
-				while (j < sides.size() && sides[j][0] == sides[i][0] && sides[j][1] == sides[i][1]) ++j;
-				if (j - i != 2 || sides[i][2] != sides[i + 1][2]) out.edges.push_back({ sides[i][0], sides[i][1] });
-				i = j;
-			}
+			out.edges = t.edges;
 			return out;
 		}
+	}
 
+	FaceTopology faceTopologyOf(const ConvexShape& s)
+	{
+		// This runs for every cell near contact whose kept topology does not apply: sorted vectors instead of sets and maps,
+		// and each vertex's angle computed once instead of in every comparison (the same values, the same order).
+		FaceTopology                  out;
+		std::vector<int>              faceOfTriangle(s.triangles.size(), -1);
+		std::vector<Vec3>             rough;
+		std::vector<std::vector<int>> members;
+		for (size_t t = 0; t < s.triangles.size(); ++t) {
+			const auto& tr = s.triangles[t];
+			const Vec3  n  = (s.vertices[tr[1]] - s.vertices[tr[0]]).cross(s.vertices[tr[2]] - s.vertices[tr[0]]).normalized();
+			int         f  = -1;
+			for (size_t k = 0; k < rough.size() && f < 0; ++k)
+				if (rough[k].dot(n) > 1 - 1e-10) f = int(k);
+			if (f < 0) {
+				f = int(rough.size());
+				rough.push_back(n);
+				members.emplace_back();
+				out.faces.emplace_back();
+				out.faces.back().firstTriangle = int(t);
+			}
+			faceOfTriangle[t] = f;
+			members[f].insert(members[f].end(), tr.begin(), tr.end());
+		}
+		std::vector<double> angle(s.vertices.size());
+		for (size_t f = 0; f < rough.size(); ++f) {
+			std::vector<int>& ids = members[f];
+			std::sort(ids.begin(), ids.end()); // ascending: canonical
+			ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+			out.faces[f].ascending = ids;
+			Vec3 c = Vec3::Zero();
+			for (int v : ids) c += s.vertices[v];
+			c /= double(ids.size());
+			const Vec3 e1 = (s.vertices[ids[0]] - c).normalized(), e2 = rough[f].cross(e1);
+			// angles in [0, 2π) measured from the first vertex: a fan from ids[0] then spans the polygon
+			for (size_t k = 1; k < ids.size(); ++k) {
+				const Vec3   d = s.vertices[ids[k]] - c;
+				const double t = std::atan2(d.dot(e2), d.dot(e1));
+				angle[ids[k]]  = t < 0 ? t + 2 * M_PI : t;
+			}
+			std::sort(ids.begin() + 1, ids.end(), [&](int a, int b) { return angle[a] < angle[b]; });
+			out.faces[f].fan = std::move(ids);
+		}
+		// each triangle side with its face; a side between two triangles of one face is a diagonal
+		std::vector<std::array<int, 3>> sides;
+		sides.reserve(3 * s.triangles.size());
+		for (size_t t = 0; t < s.triangles.size(); ++t)
+			for (int k = 0; k < 3; ++k) {
+				const int a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
+				sides.push_back({ std::min(a, b), std::max(a, b), faceOfTriangle[t] });
+			}
+		std::sort(sides.begin(), sides.end());
+		for (size_t i = 0; i < sides.size();) {
+			size_t j = i + 1;
+			while (j < sides.size() && sides[j][0] == sides[i][0] && sides[j][1] == sides[i][1]) ++j;
+			if (j - i != 2 || sides[i][2] != sides[i + 1][2]) out.edges.push_back({ sides[i][0], sides[i][1] });
+			i = j;
+		}
+		return out;
+	}
+
+	namespace {
 		// The few vertices of a shape farthest along sign·n (sign -1: largest n·x first), in a fixed order.
 		std::vector<int> nearestAlong(const ConvexShape& s, const Vec3& n, double sign)
 		{
@@ -195,29 +220,39 @@ namespace geometry {
 	}
 
 	namespace {
-		// The same shape with vertices in lexicographic order and triangles sorted: every loop below then runs in
-		// an order that does not depend on how the shape's lists happen to be ordered (YADE's are not reproducible),
-		// so that ties between equivalent axes are broken the same way in every run.
-		ConvexShape canonical(const ConvexShape& s)
+		// The order that sorts a shape's vertices lexicographically: every loop below then runs in an order that does not
+		// depend on how the shape's lists happen to be ordered (YADE's are not reproducible), so that ties between
+		// equivalent axes are broken the same way in every run.
+		bool lexicographicallyBefore(const Vec3& a, const Vec3& b) { return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3); }
+		std::vector<int> canonicalOrder(const ConvexShape& s)
 		{
 			std::vector<int> order(s.vertices.size());
 			for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
-			std::sort(order.begin(), order.end(), [&](int a, int b) {
-				return std::lexicographical_compare(s.vertices[a].data(), s.vertices[a].data() + 3, s.vertices[b].data(), s.vertices[b].data() + 3);
-			});
+			std::sort(order.begin(), order.end(), [&](int a, int b) { return lexicographicallyBefore(s.vertices[a], s.vertices[b]); });
+			return order;
+		}
+		// the triangles renumbered by `order`, each from its smallest vertex, sorted
+		std::vector<std::array<int, 3>> canonicalTriangles(const ConvexShape& s, const std::vector<int>& order)
+		{
 			std::vector<int> rank(order.size());
-			ConvexShape      c;
-			for (size_t k = 0; k < order.size(); ++k) {
-				rank[order[k]] = int(k);
-				c.vertices.push_back(s.vertices[order[k]]);
-			}
+			for (size_t k = 0; k < order.size(); ++k) rank[order[k]] = int(k);
+			std::vector<std::array<int, 3>> out;
+			out.reserve(s.triangles.size());
 			for (const auto& t : s.triangles) {
 				std::array<int, 3> r { rank[t[0]], rank[t[1]], rank[t[2]] };
 				std::rotate(r.begin(), std::min_element(r.begin(), r.end()), r.end());
-				c.triangles.push_back(r);
+				out.push_back(r);
 			}
-			std::sort(c.triangles.begin(), c.triangles.end());
-			return c;
+			std::sort(out.begin(), out.end());
+			return out;
+		}
+		// whether `order` still sorts the vertices strictly (then it is the order canonicalOrder would find)
+		bool stillSorts(const ConvexShape& s, const std::vector<int>& order)
+		{
+			if (order.size() != s.vertices.size()) return false;
+			for (size_t k = 1; k < order.size(); ++k)
+				if (!lexicographicallyBefore(s.vertices[size_t(order[k - 1])], s.vertices[size_t(order[k])])) return false;
+			return true;
 		}
 	}
 
@@ -238,8 +273,20 @@ namespace geometry {
 		}
 	}
 
-	PreparedShape::PreparedShape(const ConvexShape& s) : shape(canonical(s))
+	PreparedShape::PreparedShape(const ConvexShape& s, std::shared_ptr<const FaceTopology> known)
 	{
+		const bool holds = known && known->given == s.triangles && stillSorts(s, known->order);
+		if (holds) {
+			order         = known->order;
+			topologyCache = std::move(known);
+			shape.triangles = topologyCache->triangles;
+		} else {
+			order           = canonicalOrder(s);
+			given           = s.triangles;
+			shape.triangles = canonicalTriangles(s, order);
+		}
+		shape.vertices.reserve(order.size());
+		for (int k : order) shape.vertices.push_back(s.vertices[size_t(k)]);
 		centroid = Vec3::Zero();
 		for (const Vec3& v : shape.vertices) centroid += v;
 		centroid /= double(shape.vertices.size());
@@ -247,10 +294,22 @@ namespace geometry {
 		for (const Vec3& v : shape.vertices) radius = std::max(radius, (v - centroid).norm());
 	}
 
+	std::shared_ptr<const FaceTopology> PreparedShape::topology() const
+	{
+		if (!topologyCache) {
+			auto t       = std::make_shared<FaceTopology>(faceTopologyOf(shape));
+			t->order     = order;
+			t->given     = given;
+			t->triangles = shape.triangles;
+			topologyCache = std::move(t);
+		}
+		return topologyCache;
+	}
+
 	const ShapeFaces& PreparedShape::faces() const
 	{
 		if (!facesKnown) {
-			facesCache = facesOf(shape);
+			facesCache = facesFrom(shape, *topology());
 			facesKnown = true;
 		}
 		return facesCache;

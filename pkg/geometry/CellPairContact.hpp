@@ -6,6 +6,7 @@
 #pragma once
 #include "Tessellation.hpp"
 #include <array>
+#include <memory>
 
 namespace bcm {
 namespace geometry {
@@ -33,20 +34,47 @@ namespace geometry {
 		std::vector<std::pair<int, int>> edges;
 	};
 
+	// What of a shape's faces depends on its topology only, not on where it is: its canonical order (the permutation
+	// sorting its vertices lexicographically, and the triangles renumbered by it), which triangles make each face, each
+	// face's vertices (ascending, and in fan order around it) and the true edges.  Found on one pose of a cell, it holds
+	// for any pose its vertices keep the same lexicographic order in: ShapeFaces then need only their normals and offsets
+	// computed again, by the same operations (the same bits as from scratch).
+	struct FaceTopology {
+		struct Face {
+			std::vector<int> ascending, fan;
+			int              firstTriangle = 0; // the canonical triangle that opened the face: its normal if the fan's area is 0
+		};
+		std::vector<int>                 order;     // order[k]: the given vertex at canonical place k
+		std::vector<std::array<int, 3>>  given;     // the triangles as given (the topology holds for these only)
+		std::vector<std::array<int, 3>>  triangles; // canonical
+		std::vector<Face>                faces;
+		std::vector<std::pair<int, int>> edges;
+	};
+	// The face topology of a shape already in canonical order (order and triangles left to the caller).
+	FaceTopology faceTopologyOf(const ConvexShape& canonical);
+
 	// A cell's shape made ready for contact searches, so that one preparation serves all the searches of a cell
 	// against its neighbours in one step: its vertices in canonical order (lexicographic; every loop then runs in an
 	// order that does not depend on how the lists were given), their centroid and radius, and its faces (found on
 	// first use: a search settled by its hint needs none).  Not for sharing between threads (faces() fills a cache).
+	// `known`: the topology of an earlier pose of the same cell, used where it still holds (same triangles, vertices in
+	// the same lexicographic order), found again otherwise; topology() gives what the faces used, for the next pose.
 	struct PreparedShape {
-		explicit PreparedShape(const ConvexShape& shape);
+		explicit PreparedShape(const ConvexShape& shape, std::shared_ptr<const FaceTopology> known = nullptr);
 		ConvexShape       shape; // canonical
 		Vec3              centroid;
 		double            radius;
 		const ShapeFaces& faces() const;
+		// the topology faces() used or will use (found now if none is held yet), and the one held without finding it
+		std::shared_ptr<const FaceTopology> topology() const;
+		std::shared_ptr<const FaceTopology> heldTopology() const { return topologyCache; }
 
 	private:
-		mutable ShapeFaces facesCache;
-		mutable bool       facesKnown = false;
+		mutable std::shared_ptr<const FaceTopology> topologyCache;
+		mutable ShapeFaces                          facesCache;
+		mutable bool                                facesKnown = false;
+		std::vector<int>                            order;
+		std::vector<std::array<int, 3>>             given;
 	};
 
 	// `hint`: the previous step's normal, tried first (a persistent contact keeps its plane).  pruneEdgePairs: the

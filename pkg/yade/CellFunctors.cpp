@@ -49,14 +49,19 @@ namespace {
 			std::vector<bcm::geometry::Vec3>                     vertices;
 			size_t                                               triangles = 0;
 			std::shared_ptr<const bcm::geometry::PreparedShape> prepared;
+			std::vector<Vector3r>                                local; // the shape's own vertices when `prepared` was made
 		};
 		thread_local std::unordered_map<const Polyhedra*, Entry> cache;
 		if (cache.size() > 2 * bodies + 1000) cache.clear();
 		Entry& e = cache[shape];
 		if (!e.prepared || e.triangles != s.triangles.size() || e.vertices != s.vertices) {
-			e.vertices  = s.vertices;
-			e.triangles = s.triangles.size();
-			e.prepared  = std::make_shared<const bcm::geometry::PreparedShape>(s);
+			// the same cell in another pose (its own vertices unchanged: not another shape at the same address): the
+			// topology of its faces found at its last pose serves again while its world vertices keep their order
+			const bool sameCell = e.prepared && e.local == shape->v;
+			e.prepared          = std::make_shared<const bcm::geometry::PreparedShape>(s, sameCell ? e.prepared->heldTopology() : nullptr);
+			e.vertices          = s.vertices;
+			e.triangles         = s.triangles.size();
+			if (!sameCell) e.local = shape->v;
 		}
 		return e.prepared; // owned by the caller too: a later call may empty the cache
 	}

@@ -500,3 +500,59 @@ TEST(Nlgs, AndersonRestartsOnlyOnRisesAboveItsFactor)
 		EXPECT_LT((never.points[k].r - every.points[k].r).norm(), 1e-8);
 	}
 }
+
+TEST(CellPairContact, AKeptFaceTopologyGivesTheFreshSearchsContactBitForBit)
+{
+	// Voronoi cells turned step by step by small rotations (a cell's poses in an impact): the topology found at one pose
+	// serves the next while the vertices keep their lexicographic order, and the faces and contacts are those found from
+	// scratch to the bit; where the order changes, or for another shape's triangles, it is found again
+	std::mt19937                           rng(11);
+	std::uniform_real_distribution<double> unit(-1, 1);
+	std::vector<Vec3>                      seeds, box;
+	for (int k = 0; k < 30; ++k) seeds.push_back(Vec3(unit(rng), unit(rng), unit(rng)));
+	for (int k = 0; k < 8; ++k) box.push_back(Vec3(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1));
+	const Tessellation t = tessellateConvexHull(seeds, box);
+	auto shapeOf = [](const Cell& c, const Eigen::Matrix3d& R, const Vec3& shift) {
+		ConvexShape s;
+		for (const Vec3& v : c.vertices) s.vertices.push_back(R * (v - c.centroid) + shift);
+		for (const auto& f : c.faces)
+			for (size_t k = 1; k + 1 < f.size(); ++k) s.triangles.push_back({ f[0], f[k], f[k + 1] });
+		return s;
+	};
+	int kept = 0, refound = 0, touching = 0;
+	for (size_t cell = 0; cell + 1 < t.cells.size(); ++cell) {
+		const Cell&       a = t.cells[cell];
+		const Cell&       b = t.cells[cell + 1];
+		const ConvexShape B = shapeOf(b, Eigen::Matrix3d::Identity(), Vec3(0.55, 0.1, 0));
+		std::shared_ptr<const FaceTopology> held;
+		Eigen::Matrix3d                     R   = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+		const Eigen::Matrix3d               turn = Eigen::AngleAxisd(2e-3, Vec3(unit(rng), unit(rng), unit(rng)).normalized()).toRotationMatrix();
+		for (int step = 0; step < 40; ++step, R = turn * R) {
+			const ConvexShape   A = shapeOf(a, R, Vec3::Zero());
+			const PreparedShape fresh(A), reused(A, held);
+			const bool          wasKept = held && reused.heldTopology() == held;
+			kept += wasKept;
+			refound += held && !wasKept;
+			const ShapeFaces &f = fresh.faces(), &g = reused.faces();
+			ASSERT_EQ(f.normals, g.normals) << "cell " << cell << " step " << step;
+			ASSERT_EQ(f.offsets, g.offsets);
+			ASSERT_EQ(f.edges, g.edges);
+			ASSERT_EQ(fresh.shape.vertices, reused.shape.vertices);
+			ASSERT_EQ(fresh.shape.triangles, reused.shape.triangles);
+			const PreparedShape other(B);
+			const PairContact   c1 = cellPairContact(fresh, other, 0.05), c2 = cellPairContact(reused, other, 0.05);
+			ASSERT_EQ(c1.touching, c2.touching);
+			ASSERT_EQ(c1.separation, c2.separation);
+			ASSERT_EQ((c1.normal - c2.normal).norm(), 0);
+			ASSERT_EQ(c1.pointsA, c2.pointsA);
+			touching += c1.touching;
+			held = reused.topology();
+		}
+		// another cell's shape is never taken for this one's (its triangles differ)
+		const PreparedShape stranger(shapeOf(b, R, Vec3::Zero()), held);
+		EXPECT_NE(stranger.heldTopology(), held);
+	}
+	EXPECT_GT(kept, 100);   // most poses kept the topology
+	EXPECT_GT(refound, 0);  // and some turned a vertex past another in the order
+	EXPECT_GT(touching, 0); // the contacts compared were real ones
+}
