@@ -2,6 +2,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace bcm {
 namespace geometry {
@@ -315,6 +318,73 @@ namespace geometry {
 		return facesCache;
 	}
 
+	namespace {
+		// cellPairContact's first bound on an edge pair's axis n = e_a × e_b, evaluated four edge pairs at a time.
+		struct EdgeBoundInput {
+			std::vector<double> edgeB[3]; // B's edge vectors by component, padded to a multiple of four
+			size_t              count = 0;
+			Vec3                nearA[3], nearB[3];
+			size_t              nearACount = 0, nearBCount = 0;
+			Vec3                d;
+			double              slack = 0, smallest = 0;
+		};
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+		bool edgeBoundInLanes()
+		{
+			static const bool avx2 = [] {
+				__builtin_cpu_init();
+				return __builtin_cpu_supports("avx2") != 0;
+			}();
+			return avx2;
+		}
+		// keep[j] = 0 where evaluate() would return at its first bound with this best separation (Eigen's order of
+		// operations: a cross product's components as written, a sum of three as e0 + (e1 + e2)); 1 elsewhere
+		__attribute__((target("avx2"))) void firstEdgeBoundAvx2(const EdgeBoundInput& in, const Vec3& ea, double bestSep, char* keep)
+		{
+			const __m256d signBit = _mm256_set1_pd(-0.), slack = _mm256_set1_pd(in.slack), smallest = _mm256_set1_pd(in.smallest);
+			const __m256d root3 = _mm256_set1_pd(std::sqrt(3.)), best = _mm256_set1_pd(bestSep), zero = _mm256_setzero_pd();
+			const __m256d a0 = _mm256_set1_pd(ea[0]), a1 = _mm256_set1_pd(ea[1]), a2 = _mm256_set1_pd(ea[2]);
+			const __m256d d0 = _mm256_set1_pd(in.d[0]), d1 = _mm256_set1_pd(in.d[1]), d2 = _mm256_set1_pd(in.d[2]);
+			const size_t  whole = in.count / 4 * 4;
+			for (size_t j = 0; j < whole; j += 4) {
+				const __m256d b0 = _mm256_loadu_pd(&in.edgeB[0][j]), b1 = _mm256_loadu_pd(&in.edgeB[1][j]), b2 = _mm256_loadu_pd(&in.edgeB[2][j]);
+				const __m256d n0 = _mm256_sub_pd(_mm256_mul_pd(a1, b2), _mm256_mul_pd(a2, b1));
+				const __m256d n1 = _mm256_sub_pd(_mm256_mul_pd(a2, b0), _mm256_mul_pd(a0, b2));
+				const __m256d n2 = _mm256_sub_pd(_mm256_mul_pd(a0, b1), _mm256_mul_pd(a1, b0));
+				const __m256d l1 = _mm256_add_pd(_mm256_andnot_pd(signBit, n0), _mm256_add_pd(_mm256_andnot_pd(signBit, n1), _mm256_andnot_pd(signBit, n2)));
+				const __m256d towards = _mm256_add_pd(_mm256_mul_pd(n0, d0), _mm256_add_pd(_mm256_mul_pd(n1, d1), _mm256_mul_pd(n2, d2)));
+				const __m256d bounded = _mm256_and_pd(_mm256_cmp_pd(_mm256_andnot_pd(signBit, towards), _mm256_mul_pd(slack, l1), _CMP_GT_OQ),
+				                                      _mm256_cmp_pd(l1, smallest, _CMP_GT_OQ));
+				// towards B: the axis flipped where n·d < 0 (an exact negation)
+				const __m256d flip = _mm256_and_pd(_mm256_cmp_pd(towards, zero, _CMP_LT_OQ), signBit);
+				const __m256d m0 = _mm256_xor_pd(n0, flip), m1 = _mm256_xor_pd(n1, flip), m2 = _mm256_xor_pd(n2, flip);
+				__m256d       maxA = _mm256_set1_pd(-std::numeric_limits<double>::infinity()), minB = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+				for (size_t k = 0; k < in.nearACount; ++k) {
+					const Vec3&   v = in.nearA[k];
+					const __m256d x = _mm256_add_pd(_mm256_mul_pd(m0, _mm256_set1_pd(v[0])),
+					                                _mm256_add_pd(_mm256_mul_pd(m1, _mm256_set1_pd(v[1])), _mm256_mul_pd(m2, _mm256_set1_pd(v[2]))));
+					maxA = _mm256_max_pd(x, maxA);
+				}
+				for (size_t k = 0; k < in.nearBCount; ++k) {
+					const Vec3&   v = in.nearB[k];
+					const __m256d x = _mm256_add_pd(_mm256_mul_pd(m0, _mm256_set1_pd(v[0])),
+					                                _mm256_add_pd(_mm256_mul_pd(m1, _mm256_set1_pd(v[1])), _mm256_mul_pd(m2, _mm256_set1_pd(v[2]))));
+					minB = _mm256_min_pd(x, minB);
+				}
+				const __m256d factor    = bestSep >= 0 ? _mm256_div_pd(l1, root3) : l1;
+				const __m256d threshold = _mm256_sub_pd(_mm256_mul_pd(best, factor), _mm256_mul_pd(slack, l1));
+				const __m256d skip      = _mm256_and_pd(bounded, _mm256_cmp_pd(_mm256_sub_pd(minB, maxA), threshold, _CMP_LT_OQ));
+				const int     mask      = _mm256_movemask_pd(skip);
+				for (int k = 0; k < 4; ++k) keep[j + size_t(k)] = char(!((mask >> k) & 1));
+			}
+			for (size_t j = whole; j < in.count; ++j) keep[j] = 1;
+		}
+#else
+		bool edgeBoundInLanes() { return false; }
+		void firstEdgeBoundAvx2(const EdgeBoundInput&, const Vec3&, double, char*) {}
+#endif
+	}
+
 	PairContact cellPairContact(const ConvexShape& shapeA, const ConvexShape& shapeB, double alert, const Vec3* hint, bool pruneEdgePairs)
 	{
 		return cellPairContact(PreparedShape(shapeA), PreparedShape(shapeB), alert, hint, pruneEdgePairs);
@@ -368,24 +438,49 @@ namespace geometry {
 			for (const ConvexShape* c : { &A, &B })
 				for (const Vec3& v : c->vertices) scale = std::max(scale, v.cwiseAbs().maxCoeff());
 			const double slack = 1e-9 * scale;
-			for (const auto& a : fA.edges)
-				for (const auto& b : fB.edges) {
-					Vec3 n = (A.vertices[a.second] - A.vertices[a.first]).cross(B.vertices[b.second] - B.vertices[b.first]);
-					if (pruneEdgePairs) {
-						const double l1 = n.cwiseAbs().sum(), towards = n.dot(d);
-						if (std::abs(towards) > slack * l1 && l1 > 2e-12 * size * size) {
-							// towards B: −n·x is −(n·x) exactly, so the flip changes no rounding
-							if (nearGap(towards < 0 ? Vec3(-n) : n) < bestSep * (bestSep >= 0 ? l1 / std::sqrt(3.) : l1) - slack * l1) continue;
-						}
-					}
-					const double len = n.norm();
-					if (!(len > 1e-12 * size * size)) continue;
-					n /= len;
-					if (n.dot(d) < 0) n = -n;
-					if (pruneEdgePairs && nearGap(n) <= bestSep) continue;
-					const double sep = separationAlong(A, B, n);
-					if (sep > bestSep) bestSep = sep, best = n;
+			auto         evaluate = [&](const std::pair<int, int>& a, const std::pair<int, int>& b) {
+                                Vec3 n = (A.vertices[a.second] - A.vertices[a.first]).cross(B.vertices[b.second] - B.vertices[b.first]);
+                                if (pruneEdgePairs) {
+                                        const double l1 = n.cwiseAbs().sum(), towards = n.dot(d);
+                                        if (std::abs(towards) > slack * l1 && l1 > 2e-12 * size * size) {
+                                                // towards B: −n·x is −(n·x) exactly, so the flip changes no rounding
+                                                if (nearGap(towards < 0 ? Vec3(-n) : n) < bestSep * (bestSep >= 0 ? l1 / std::sqrt(3.) : l1) - slack * l1) return;
+                                        }
+                                }
+                                const double len = n.norm();
+                                if (!(len > 1e-12 * size * size)) return;
+                                n /= len;
+                                if (n.dot(d) < 0) n = -n;
+                                if (pruneEdgePairs && nearGap(n) <= bestSep) return;
+                                const double sep = separationAlong(A, B, n);
+                                if (sep > bestSep) bestSep = sep, best = n;
+			};
+			if (pruneEdgePairs && edgeBoundInLanes()) {
+				// The first bound of A's edge against B's, four at a time, with the best separation at the row's start: a pair
+				// it skips, evaluate() would skip too (the same operations, and the best only grows along the row); the others
+				// go through evaluate() in their order, as before.
+				EdgeBoundInput in;
+				in.count = fB.edges.size();
+				for (int c = 0; c < 3; ++c) in.edgeB[c].resize(in.count + 3, 0.);
+				for (size_t j = 0; j < in.count; ++j)
+					for (int c = 0; c < 3; ++c) in.edgeB[c][j] = B.vertices[size_t(fB.edges[j].second)][c] - B.vertices[size_t(fB.edges[j].first)][c];
+				for (size_t k = 0; k < nearA.size(); ++k) in.nearA[k] = A.vertices[size_t(nearA[k])];
+				for (size_t k = 0; k < nearB.size(); ++k) in.nearB[k] = B.vertices[size_t(nearB[k])];
+				in.nearACount = nearA.size();
+				in.nearBCount = nearB.size();
+				in.d          = d;
+				in.slack      = slack;
+				in.smallest   = 2e-12 * size * size;
+				std::vector<char> keep(in.count + 3);
+				for (const auto& a : fA.edges) {
+					const Vec3 ea = A.vertices[a.second] - A.vertices[a.first];
+					firstEdgeBoundAvx2(in, ea, bestSep, keep.data());
+					for (size_t j = 0; j < in.count; ++j)
+						if (keep[j]) evaluate(a, fB.edges[j]);
 				}
+			} else
+				for (const auto& a : fA.edges)
+					for (const auto& b : fB.edges) evaluate(a, b);
 		}
 		out.normal     = best;
 		out.separation = bestSep;
