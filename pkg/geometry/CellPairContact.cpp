@@ -2,7 +2,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include "common/Processor.hpp"
+#ifdef BCM_AVX2_BUILDS
 #include <immintrin.h>
 #endif
 
@@ -328,15 +329,7 @@ namespace geometry {
 			Vec3                d;
 			double              slack = 0, smallest = 0;
 		};
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-		bool edgeBoundInLanes()
-		{
-			static const bool avx2 = [] {
-				__builtin_cpu_init();
-				return __builtin_cpu_supports("avx2") != 0;
-			}();
-			return avx2;
-		}
+#ifdef BCM_AVX2_BUILDS
 		// keep[j] = 0 where evaluate() would return at its first bound with this best separation (Eigen's order of
 		// operations: a cross product's components as written, a sum of three as e0 + (e1 + e2)); 1 elsewhere
 		__attribute__((target("avx2"))) void firstEdgeBoundAvx2(const EdgeBoundInput& in, const Vec3& ea, double bestSep, char* keep)
@@ -380,7 +373,6 @@ namespace geometry {
 			for (size_t j = whole; j < in.count; ++j) keep[j] = 1;
 		}
 #else
-		bool edgeBoundInLanes() { return false; }
 		void firstEdgeBoundAvx2(const EdgeBoundInput&, const Vec3&, double, char*) {}
 #endif
 	}
@@ -455,7 +447,7 @@ namespace geometry {
                                 const double sep = separationAlong(A, B, n);
                                 if (sep > bestSep) bestSep = sep, best = n;
 			};
-			if (pruneEdgePairs && edgeBoundInLanes()) {
+			if (pruneEdgePairs && processorHasAvx2()) {
 				// The first bound of A's edge against B's, four at a time, with the best separation at the row's start: a pair
 				// it skips, evaluate() would skip too (the same operations, and the best only grows along the row); the others
 				// go through evaluate() in their order, as before.

@@ -42,8 +42,6 @@ namespace solver {
 		return out;
 	}
 
-	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho) { return (p.r - projectOnCaps(p.r - rho * u, capsOf(p, p.r[0]))) / rho; }
-
 	double squaredLawResidual(const std::vector<BodyDofs>& bodies, const Point& p, double rhoScale)
 	{
 		const Caps caps = capsOf(p, p.r[0]);

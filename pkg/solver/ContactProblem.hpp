@@ -113,16 +113,13 @@ namespace solver {
 	// Euclidean projection of z onto the box × disk of `caps`.
 	Vec3 projectOnCaps(const Vec3& z, const Caps& caps);
 
-	// Natural residual of a point's law in velocity units: (r - P_K(r)(r - ρ u))/ρ with u the law's
-	// velocity (relative velocity + shift) and K(r) its caps at r; zero exactly when the law holds
-	// (Signorini, Coulomb or the cohesive caps), independent of ρ > 0 to first order.
-	Vec3 naturalResidual(const Point& p, const Vec3& u, double rho);
-
 	// The denominator of the velocity measures: Σ (|u_ref,α|² + floor²) over the points, in their order.
 	double referenceSquared(const std::vector<Point>& points, double velocityFloor);
 
 	// |e|² for the natural residual e of a point's law at the velocities of its bodies A and B: with u = Rᵀ(relative
-	// velocity) + shift and z = r - ρu, e = (r - P(z))/ρ, P the projection on r_n >= -tension, |r_t| <= shear.
+	// velocity) + shift and z = r - ρu, e = (r - P(z))/ρ, P the projection on r_n >= -tension, |r_t| <= shear (the caps
+	// at r).  In velocity units; zero exactly when the law holds (Signorini, Coulomb or the cohesive caps), independent
+	// of ρ > 0 to first order.
 	// Written out operation by operation (no branch: where a point lies against its caps changes from point to point):
 	// the four-lane build of the laws' residual (LawResidual.hpp) repeats these operations lane by lane, to the bit.
 	inline double squaredLawResidual(const BodyDofs& A, const BodyDofs& B, const Vec3& ra, const Vec3& rb, const Mat3& frame, const Vec3& shift,

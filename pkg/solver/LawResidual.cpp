@@ -1,8 +1,8 @@
 #include "LawResidual.hpp"
+#include "common/Processor.hpp"
 #include <algorithm>
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#ifdef BCM_AVX2_BUILDS
 #include <immintrin.h>
-#define BCM_AVX2_LAW_RESIDUAL 1
 #endif
 
 namespace bcm {
@@ -42,7 +42,7 @@ namespace solver {
 			return squaredLawResidual(bodies[size_t(b.a[k])], bodies[size_t(b.b[k])], ra, rb, frame, shift, impulse, b.rho[k], b.tension[k], shear);
 		}
 
-#ifdef BCM_AVX2_LAW_RESIDUAL
+#ifdef BCM_AVX2_BUILDS
 		__attribute__((target("avx2"), always_inline)) inline __m256d lanes(double x0, double x1, double x2, double x3) { return _mm256_set_pd(x3, x2, x1, x0); }
 		// The terms of blocks [first, last) four lanes at a time, each lane the scalar function's operations in its order,
 		// into out[0, 4 (last - first)).
@@ -98,23 +98,10 @@ namespace solver {
 #endif
 	}
 
-	bool LawResidual::haveVectorBuild()
-	{
-#ifdef BCM_AVX2_LAW_RESIDUAL
-		static const bool avx2 = [] {
-			__builtin_cpu_init();
-			return __builtin_cpu_supports("avx2") != 0;
-		}();
-		return avx2;
-#else
-		return false;
-#endif
-	}
-
 	void LawResidual::terms(const std::vector<BodyDofs>& bodies, const double* impulses, size_t begin, size_t end, double* out) const
 	{
 		size_t i = begin;
-#ifdef BCM_AVX2_LAW_RESIDUAL
+#ifdef BCM_AVX2_BUILDS
 		if (vectorised) {
 			for (; i < end && i % 4 != 0; ++i) out[i - begin] = laneTerm(blocks[i / 4], i % 4, bodies, impulses + 3 * i);
 			const size_t whole = (end - i) / 4;

@@ -5,6 +5,7 @@
 // other in the points' order: the same bits as the scalar sum, on any machine (C++ test).
 #pragma once
 #include "ContactProblem.hpp"
+#include "common/Processor.hpp"
 #include <vector>
 
 namespace bcm {
@@ -13,7 +14,7 @@ namespace solver {
 	class LawResidual {
 	public:
 		// pointAt(i): the i-th point of the sum (its order); vectorised: the four-lane build where the processor has it
-		template <class PointAt> LawResidual(size_t n, PointAt pointAt, bool vectorised) : n(n), vectorised(vectorised && haveVectorBuild())
+		template <class PointAt> LawResidual(size_t n, PointAt pointAt, bool vectorised) : n(n), vectorised(vectorised && processorHasAvx2())
 		{
 			blocks.resize((n + 3) / 4);
 			for (size_t i = 0; i < n; ++i) set(i, pointAt(i));
@@ -22,9 +23,6 @@ namespace solver {
 		void terms(const std::vector<BodyDofs>& bodies, const double* impulses, size_t begin, size_t end, double* out) const;
 		// their sum, added in i's order
 		double sum(const std::vector<BodyDofs>& bodies, const double* impulses, size_t begin, size_t end) const;
-		size_t size() const { return n; }
-		// whether this processor runs the four-lane build
-		static bool haveVectorBuild();
 
 		struct alignas(32) Block {
 			double frame[9][4]; // frame(j, i) at [3 i + j]

@@ -1,5 +1,6 @@
 #include "Nlgs.hpp"
 #include "LawResidual.hpp"
+#include "common/Processor.hpp"
 #include "law/InterfaceLaw.hpp"
 #include <algorithm>
 #include <cmath>
@@ -328,8 +329,7 @@ namespace solver {
 		{
 			combineColumns(out, g, columnsG, gamma, m, begin, end);
 		}
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define BCM_AVX2_KERNELS 1
+#ifdef BCM_AVX2_BUILDS
 		__attribute__((target("avx2"))) void columnsAndDotsAvx2(const double* g, const double* x, double* lastF, double* lastG, double* dFnew, double* dGnew,
 		                                                        const double* const* columnsF, size_t m, DotLanes* row, DotLanes* rhs, Eigen::Index begin,
 		                                                        Eigen::Index end)
@@ -344,12 +344,8 @@ namespace solver {
 #endif
 		AndersonKernels andersonKernels(VectorKernels choice)
 		{
-#ifdef BCM_AVX2_KERNELS
-			static const bool avx2 = [] {
-				__builtin_cpu_init();
-				return __builtin_cpu_supports("avx2") != 0;
-			}();
-			if (choice == VectorKernels::Best && avx2) return { columnsAndDotsAvx2, combineAvx2 };
+#ifdef BCM_AVX2_BUILDS
+			if (choice == VectorKernels::Best && processorHasAvx2()) return { columnsAndDotsAvx2, combineAvx2 };
 #endif
 			(void)choice;
 			return { columnsAndDotsBaseline, combineBaseline };
@@ -486,7 +482,6 @@ namespace solver {
 			std::vector<Point>  sorted;
 			std::vector<size_t> slot;     // slot[i]: where the caller's point i is in *active (empty: the caller's array)
 			std::vector<size_t> callerOf; // callerOf[k]: the caller's index of the point at place k of *active
-			std::vector<double> terms;    // per caller's index: the laws' residual terms, computed in *active's order
 			std::optional<LawResidual> laws; // the laws' residual test, in the caller's order: made at the solve's first test
 			explicit SweepLayout(std::vector<Point>& points) : active(&points) {}
 			void         into(std::vector<Point>& points, std::vector<size_t>& order)
@@ -534,7 +529,7 @@ namespace solver {
 		                   VectorKernels kernels)
 		{
 			const std::vector<Point>& at = *points.active;
-			if (!points.laws || points.laws->size() != n)
+			if (!points.laws)
 				points.laws.emplace(n, [&](size_t i) -> const Point& { return at[points.slot.empty() ? i : points.slot[i]]; }, kernels == VectorKernels::Best);
 			Eigen::VectorXd gathered;
 			if (!impulses) {

@@ -234,6 +234,26 @@ ConvexShape cubeShape(const Vec3& origin, double a, const Eigen::Matrix3d& R = E
 	}
 	return s;
 }
+
+// `count` Voronoi cells of random seeds (drawn from rng) in the box [-1, 1]³
+Tessellation cellsInBox(std::mt19937& rng, int count)
+{
+	std::uniform_real_distribution<double> unit(-1, 1);
+	std::vector<Vec3>                      seeds, box;
+	for (int k = 0; k < count; ++k) seeds.push_back(Vec3(unit(rng), unit(rng), unit(rng)));
+	for (int k = 0; k < 8; ++k) box.push_back(Vec3(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1));
+	return tessellateConvexHull(seeds, box);
+}
+
+// a cell turned by R about its centroid and put at `shift`, its faces fanned into triangles
+ConvexShape cellShape(const Cell& c, const Eigen::Matrix3d& R, const Vec3& shift)
+{
+	ConvexShape s;
+	for (const Vec3& v : c.vertices) s.vertices.push_back(R * (v - c.centroid) + shift);
+	for (const auto& f : c.faces)
+		for (size_t k = 1; k + 1 < f.size(); ++k) s.triangles.push_back({ f[0], f[k], f[k + 1] });
+	return s;
+}
 }
 
 TEST(CellPairContact, FaceEdgeAndVertexLandings)
@@ -332,29 +352,19 @@ TEST(CellPairContact, BoundedEdgeAxesGiveTheExhaustiveSearchsContact)
 {
 	std::mt19937                           rng(7);
 	std::uniform_real_distribution<double> unit(-1, 1);
-	std::vector<Vec3>                      seeds, box;
-	for (int k = 0; k < 40; ++k) seeds.push_back(Vec3(unit(rng), unit(rng), unit(rng)));
-	for (int k = 0; k < 8; ++k) box.push_back(Vec3(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1));
-	const Tessellation t = tessellateConvexHull(seeds, box);
-	auto shapeOf = [](const Cell& c, const Eigen::Matrix3d& R, const Vec3& shift) {
-		ConvexShape s;
-		for (const Vec3& v : c.vertices) s.vertices.push_back(R * (v - c.centroid) + shift);
-		for (const auto& f : c.faces)
-			for (size_t k = 1; k + 1 < f.size(); ++k) s.triangles.push_back({ f[0], f[k], f[k + 1] });
-		return s;
-	};
+	const Tessellation                     t = cellsInBox(rng, 40);
 	int overlapping = 0, touching = 0;
 	for (int trial = 0; trial < 3000; ++trial) {
 		const Cell& a = t.cells[size_t(trial) % t.cells.size()];
 		const Cell& b = t.cells[size_t(trial * 7 + 3) % t.cells.size()];
 		const Eigen::Matrix3d Ra = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
 		const Eigen::Matrix3d Rb = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
-		const ConvexShape     A  = shapeOf(a, Ra, Vec3::Zero());
+		const ConvexShape     A  = cellShape(a, Ra, Vec3::Zero());
 		double                ra = 0, rb = 0;
 		for (const Vec3& v : a.vertices) ra = std::max(ra, (v - a.centroid).norm());
 		for (const Vec3& v : b.vertices) rb = std::max(rb, (v - b.centroid).norm());
 		const Vec3        direction = Vec3(unit(rng), unit(rng), unit(rng)).normalized();
-		const ConvexShape B         = shapeOf(b, Rb, direction * (ra + rb) * (0.3 + 0.8 * (unit(rng) + 1) / 2));
+		const ConvexShape B         = cellShape(b, Rb, direction * (ra + rb) * (0.3 + 0.8 * (unit(rng) + 1) / 2));
 		const double      alert     = 0.02 * (ra + rb);
 		const PairContact pruned = cellPairContact(A, B, alert, nullptr, true), all = cellPairContact(A, B, alert, nullptr, false);
 		ASSERT_EQ(pruned.touching, all.touching) << "trial " << trial;
@@ -508,27 +518,17 @@ TEST(CellPairContact, AKeptFaceTopologyGivesTheFreshSearchsContactBitForBit)
 	// scratch to the bit; where the order changes, or for another shape's triangles, it is found again
 	std::mt19937                           rng(11);
 	std::uniform_real_distribution<double> unit(-1, 1);
-	std::vector<Vec3>                      seeds, box;
-	for (int k = 0; k < 30; ++k) seeds.push_back(Vec3(unit(rng), unit(rng), unit(rng)));
-	for (int k = 0; k < 8; ++k) box.push_back(Vec3(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1));
-	const Tessellation t = tessellateConvexHull(seeds, box);
-	auto shapeOf = [](const Cell& c, const Eigen::Matrix3d& R, const Vec3& shift) {
-		ConvexShape s;
-		for (const Vec3& v : c.vertices) s.vertices.push_back(R * (v - c.centroid) + shift);
-		for (const auto& f : c.faces)
-			for (size_t k = 1; k + 1 < f.size(); ++k) s.triangles.push_back({ f[0], f[k], f[k + 1] });
-		return s;
-	};
+	const Tessellation                     t = cellsInBox(rng, 30);
 	int kept = 0, refound = 0, touching = 0;
 	for (size_t cell = 0; cell + 1 < t.cells.size(); ++cell) {
 		const Cell&       a = t.cells[cell];
 		const Cell&       b = t.cells[cell + 1];
-		const ConvexShape B = shapeOf(b, Eigen::Matrix3d::Identity(), Vec3(0.55, 0.1, 0));
+		const ConvexShape B = cellShape(b, Eigen::Matrix3d::Identity(), Vec3(0.55, 0.1, 0));
 		std::shared_ptr<const FaceTopology> held;
 		Eigen::Matrix3d                     R   = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
 		const Eigen::Matrix3d               turn = Eigen::AngleAxisd(2e-3, Vec3(unit(rng), unit(rng), unit(rng)).normalized()).toRotationMatrix();
 		for (int step = 0; step < 40; ++step, R = turn * R) {
-			const ConvexShape   A = shapeOf(a, R, Vec3::Zero());
+			const ConvexShape   A = cellShape(a, R, Vec3::Zero());
 			const PreparedShape fresh(A), reused(A, held);
 			const bool          wasKept = held && reused.heldTopology() == held;
 			kept += wasKept;
@@ -549,7 +549,7 @@ TEST(CellPairContact, AKeptFaceTopologyGivesTheFreshSearchsContactBitForBit)
 			held = reused.topology();
 		}
 		// another cell's shape is never taken for this one's (its triangles differ)
-		const PreparedShape stranger(shapeOf(b, R, Vec3::Zero()), held);
+		const PreparedShape stranger(cellShape(b, R, Vec3::Zero()), held);
 		EXPECT_NE(stranger.heldTopology(), held);
 	}
 	EXPECT_GT(kept, 100);   // most poses kept the topology

@@ -267,8 +267,7 @@ TEST(Solvers, WeakClusterHitFromBelowAgreesWithNlgs)
 	EXPECT_LT(s.bodies.back().v[2], -0.1); // the far corner still falls
 	int atCap = 0;
 	for (const Point& p : s.points) {
-		const Vec3 u = localVelocity(s.bodies, p) + p.shift;
-		EXPECT_LT(naturalResidual(p, u, 1 / p.W(0, 0)).norm(), 1e-8); // velocities of order 1
+		EXPECT_LT(std::sqrt(squaredLawResidual(s.bodies, p, 1)), 1e-8); // its law's natural residual; velocities of order 1
 		atCap += p.law == Law::Cohesive && (p.r[0] <= -p.tensionCap || p.r.tail<2>().norm() >= p.shearCap);
 	}
 	EXPECT_GT(atCap, 10);
