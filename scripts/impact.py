@@ -64,7 +64,7 @@ add("--domains", type=int, default=D.domains,
          "threads (results depend on it, not on threads) (default %(default)s)")
 add("--threads", type=int, default=D.threads, help="threads solving the domains; 0: yade -jN (default %(default)s)")
 add("--rigid-after", type=float, default=D.rigid_after,
-    help="a fragment whose cells saw no failure for this long [s] moves as one rigid body (default: never; counted in "
+    help="a fragment whose cells saw no failure for this long [s], or none since the impact, moves as one rigid body (default: never; counted in "
          "steps of dt, so steps in flight, --flight-steps, make the wait longer)")
 add("--rigid-wake-speed", type=float, default=D.rigid_wake_speed,
     help="a rigid fragment with a contact closing faster than this [m/s] moves on its own cells in that step (default: 0.01 x velocity)")

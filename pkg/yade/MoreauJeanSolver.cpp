@@ -454,6 +454,7 @@ void MoreauJeanSolver::action()
 	scene->forces.sync();
 	const auto nb = scene->bodies->size();
 	if (lastFailureIter.size() != nb) lastFailureIter.resize(nb, -1);
+	if (firstStep < 0) firstStep = long(scene->iter);
 	if (fragmentOf.size() != nb && (rigidIntact || rigidAfter > 0)) {
 		// the first step (or bodies added): the fragments, so that an intact particle is a rigid body from the start
 		updateFragments();

@@ -99,7 +99,11 @@ void MoreauJeanSolver::chooseQuietFragments()
 	}
 	// a cluster of fragments is quiet for long enough only if one of them is (the cluster's last failure is
 	// one of theirs): if none is, nothing below can make a fragment rigid
-	const auto quietLongEnough = [&](int last) { return last >= 0 && scene->iter + 1 - last >= rigidAfter; };
+	// a fragment that never failed: free, or counted from the engine's first step (rigidAfterUnbroken)
+	const auto quietLongEnough = [&](int last) {
+		if (last < 0 && !rigidAfterUnbroken) return false;
+		return scene->iter + 1 - (last >= 0 ? long(last) : firstStep) >= rigidAfter;
+	};
 	if (std::none_of(latest.begin(), latest.end(), quietLongEnough)) return;
 	// A cell pinched between two cells of another fragment (contact normals more than 120° apart) is wedged in
 	// it: had only that fragment been made rigid, a wedge that does not fit (overlaps on both sides) could only

@@ -72,7 +72,8 @@ class ImpactSettings:
     the steps in which nothing touches anything, the particle or its fragments in flight, if above tol; 0: tol; MoreauJeanSolver.flightTolerance), newton_after (nlgs: a step still unsolved after that many sweeps goes to the proximal
     Newton solver from NLGS's iterate, back to NLGS if Newton fails; default NEWTON_AFTER = 1000; 0: never; MoreauJeanSolver.newtonAfter),
     delassus_every (steps an intact interface's points keep their Delassus blocks, >= 1; default DELASSUS_EVERY; MoreauJeanSolver.delassusEvery), rigid_after [s] (None or 0: never; else a fragment
-    whose cells saw no failure for that long moves as one rigid body, MoreauJeanSolver.rigidAfter) and rigid_wake_speed
+    whose cells saw no failure for that long, or none since the impact, moves as one rigid body, MoreauJeanSolver.rigidAfter
+    and rigidAfterUnbroken) and rigid_wake_speed
     [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
     points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); flight_steps
@@ -264,6 +265,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
                               andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
+                              rigidAfterUnbroken=bool(s.rigid_after),
                               rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
                               flight_sweeps=s.flight_sweeps)
     O.dt = s.dt

@@ -604,6 +604,20 @@ class RigidFragments(unittest.TestCase):
         self.assertEqual(solver().nFailed, 0)
         self.assertEqual(solver().rigidCells, 0)
 
+    def test_an_unbroken_particle_counts_from_the_first_step_when_asked(self):
+        # rigidAfterUnbroken: a particle that never failed becomes one rigid body rigidAfter steps after the engine's
+        # first step (not before), and the energy budget still closes
+        p, KE0 = drop_particle(12, 1, 0.2, 0.0, tolerance=1e-6, max_sweeps=2000, rigidAfter=4, rigidAfterUnbroken=True, rigidIntact=False)
+        rigid = []
+        for _ in range(10):
+            O.step()
+            rigid.append(solver().rigidCells)
+        self.assertEqual(solver().nFailed, 0)
+        self.assertEqual(solver().firstStep, 0)
+        self.assertEqual(rigid[:4], [0] * 4)
+        self.assertEqual(rigid[-1], len(p.cell_ids))
+        self.assertLess(bcm.scene.energy_budget(KE0)["closure_error"], 1e-9)
+
 
 class IntactFragmentsAsRigidBodies(unittest.TestCase):
     """rigidIntact: an intact fragment none of whose points opened or slipped is solved as one rigid body and kept
