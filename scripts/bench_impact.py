@@ -31,6 +31,7 @@ CONFIGS = {
     "rigid10us": ({"rigid_after": 1e-5}, "fragments whose cells saw no failure for 10 us move as rigid bodies"),
     "rigid20us": ({"rigid_after": 2e-5}, "the same after 20 us"),
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
+    "rigid100us": ({"rigid_after": 1e-4}, "the same after 100 us (the measured choice for slow impacts)"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
     "velocity": ({"convergence": "velocity"}, "NLGS stopped by its sweep's corrections only, not also by the laws' residual (the default until 2026-12-18)"),
