@@ -16,7 +16,7 @@ from yade import O
 from yade.minieigenHP import Quaternion, Vector3
 from yade.wrapper import BondedCellMat, FlightTimeStepper
 
-from . import checks, scene, shapes
+from . import checks, lookahead, scene, shapes
 from .fragments import Fragments
 from .particle import build_particle
 from .vtk import VTKWriter
@@ -82,7 +82,9 @@ class ImpactSettings:
     NLGS took more sweeps ends the flight until a step touches again); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
-    seconds on the plane); failing that, the run stops at max_time after contact. end_time [s]: run
+    seconds on the plane); failing that, the run stops at max_time after contact. end_guard: before it ends quiet, the
+    run also asks whether a fragment, moving on as a rigid body, would touch the plane or come closer to another
+    fragment within the next window (bcm.lookahead), and goes on until then if so. end_time [s]: run
     exactly that long after contact instead (for comparing runs at one instant). landing: 'random'
     (uniform orientation from the seed), or 'vertex', 'edge', 'face' (an icosahedron's vertex, edge or
     face down: the hard cases, reproducible).
@@ -134,6 +136,7 @@ class ImpactSettings:
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
+    end_guard: bool = False
     max_time: float = None
     end_time: float = None
     shape: str = "icosahedron"
@@ -179,6 +182,8 @@ class ImpactSettings:
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
         if not isinstance(c.rigid_intact, bool):
             raise TypeError("rigid_intact = %r: expected True or False" % (c.rigid_intact,))
+        if not isinstance(c.end_guard, bool):
+            raise TypeError("end_guard = %r: expected True or False" % (c.end_guard,))
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
         c.flight_sweeps = checks.integer("flight_sweeps", c.flight_sweeps, 0)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
@@ -301,6 +306,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         t_end = max(1, int(round(s.end_time / s.dt))) * s.dt
     else:
         t_end = max(window, math.ceil(s.max_time / s.dt) * s.dt)
+    guard_margin = 1e-2 * s.diameter  # what the look-ahead resolves: 10 µm at the default size
+    hold_until, guard_holds = 0.0, 0  # end_guard: no quiet end before hold_until
     ring = collections.deque([(0.0, 0.0, 0.0)])  # (time, exchanged, failed area) after each step of the last window
     history = {"t": [], "failed": []}
     say = _Progress(progress)
@@ -322,11 +329,16 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
             vtk.write()
         if history_every and (steps % history_every == 0 or steps == 1):
             _record(history, t, solver.nFailed)
-        if s.end_time is None and ring[0][0] > 0:  # a state a window ago, after the first step
+        if s.end_time is None and ring[0][0] > 0 and t >= hold_until:  # a state a window ago, after the first step
             then, now = ring[0], ring[-1]
             if now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus:
-                end = "quiet"
-                break
+                fragments.update()
+                ahead = lookahead.scene_contact_ahead(fragments.cells, fragments.labels, window, guard_margin, (0, 0, -GRAVITY)) if s.end_guard else None
+                if ahead is None:
+                    end = "quiet"
+                    break
+                hold_until = t + max(ahead, s.dt)
+                guard_holds += 1
         say("step %d (t = %.4g s), %d/%d interfaces failed, %s in the last step, %.0f s"
             % (steps, t, solver.nFailed, len(particle.interfaces),
                "%d sweeps" % solver.sweeps if s.solver == "nlgs" else "%d Newton iterations%s"
@@ -420,6 +432,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "max_penetration": solver.maxPenetration,
         "energy_closure_error": budget["closure_error"],
         "end_criterion": end,
+        "end_guard_holds": guard_holds,
         "window_steps": max(20, int(math.ceil(s.window / s.dt))),
     })
     wall = time.perf_counter() - wall0

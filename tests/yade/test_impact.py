@@ -220,6 +220,21 @@ class Outputs(unittest.TestCase):
         self.assertLess(damage[0], damage[1])
         self.assertLess(damage[1], damage[2])
 
+    def test_the_end_guard_waits_for_a_collision_the_quiet_window_would_miss(self):
+        # 20 cells at 10 m/s: quiet over 30 µs at step 640 while a fragment is still on its way to another; the guard
+        # predicts it and the run goes on past that collision (the same failures, less kinetic energy left)
+        case = dict(cells=20, seed=2, velocity=10.0, window=3e-5, max_sweeps=1000)
+        plain, guarded = run(ImpactSettings(**case), progress=None), run(ImpactSettings(end_guard=True, **case), progress=None)
+        self.assertEqual(plain["end_guard_holds"], 0)
+        self.assertGreaterEqual(guarded["end_guard_holds"], 1)
+        self.assertGreater(guarded["steps"], plain["steps"])
+        self.assertEqual(guarded["end_criterion"], "quiet")
+        self.assertEqual(guarded["D_w"], plain["D_w"])
+        self.assertLess(guarded["e_k2"], plain["e_k2"])
+        self.assertLess(guarded["energy_closure_error"], 1e-9)
+        with self.assertRaises(TypeError):
+            ImpactSettings(end_guard="yes").checked()
+
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
                              (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
