@@ -101,9 +101,9 @@ add("--delassus-every", type=int, default=D.delassus_every,
 add("--points-per-interface", type=int, default=D.points_per_interface, help="points per interface, >= 3 (default %(default)s)")
 add("--quiet", type=float, default=D.quiet, help="end when contacts dissipate < quiet * W_k- over the window (default %(default)s)")
 add("--window", type=float, help="window of the end criterion [s] (default D/v)")
-add("--end-guard", action="store_true",
+add("--end-guard", action=argparse.BooleanOptionalAction, default=D.end_guard,
     help="before a quiet end, predict the fragments' rigid motions over the next window and go on while one would touch "
-         "the plane or approach another fragment (default: off)")
+         "the plane or approach another fragment (default: %(default)s)")
 add("--max-time", type=float, help="stop at this time after contact at the latest [s] (default 20 D/v)")
 add("--end-time", type=float, help="instead: run exactly this long after contact [s] (to compare runs at one instant)")
 add("--shape", default=D.shape, choices=("icosahedron", "sphere"), help="particle shape (default %(default)s)")

@@ -77,6 +77,12 @@ class CampaignFiles(unittest.TestCase):
             if isinstance(kind, tuple):
                 self.assertRegex(p.stdout.replace("\n", " "), r"--%s \{%s\}" % (option.replace("_", "-"), ",".join(kind)))
 
+    def test_switches_go_to_impact_py_as_it_reads_them(self):
+        # booleans take no value on impact.py's command line: --key / --no-key (warm_start: --no-warm-start or nothing)
+        line = campaigns.command_line({"end_guard": True, "rigid_intact": False, "seed": 1, "warm_start": False, "mu": 0.3})
+        self.assertEqual(line, ["--end-guard", "--mu", "0.3", "--no-rigid-intact", "--seed", "1", "--no-warm-start"])
+        self.assertEqual(campaigns.command_line({"warm_start": True, "end_guard": False}), ["--no-end-guard"])
+
     def test_a_bad_campaign_file_is_refused_before_anything_runs_naming_the_key(self):
         good = 'description = "x"\nseeds = "0"\n[base]\ncells = 12\n[[grid]]\nname = "v"\nvelocity = [3, 6]\n'
         cases = (("velocty = [3]", "unknown key 'velocty'"),
