@@ -3,8 +3,8 @@ before it stops a run (ImpactSettings.end_guard), so that a fragment tumbling to
 fragment is not left in flight with its collision still to come.
 
 The prediction: each fragment moves as one rigid body under gravity with its present momentum and angular momentum
-(torque-free, its angular velocity held: a short horizon), sampled finely enough that no vertex moves more than the
-margin between two samples.  A fragment already touching the plane is left out of the plane test (it is supported:
+(torque-free, its angular velocity held: a short horizon), sampled so that no vertex moves more than the margin
+between two samples (at most max_samples of them).  A fragment already touching the plane is left out of the plane test (it is supported:
 its contacts' dissipation is what the quiet criterion measures).  Between fragments the cells are bounded by spheres
 (centroid, farthest vertex), and a pair counts only if it comes within the margin while getting closer by more than
 the margin: fragments that just separated overlap as spheres, and only approaching them matters.  Conservative by
