@@ -647,7 +647,8 @@ void MoreauJeanSolver::action()
 				*cache = { std::vector<Mat3>(n), std::vector<bcm::law::CohesiveOperator>(n), std::vector<char>(n, 0), sa, sb, dofs[sa].fixed, dofs[sb].fixed, long(scene->iter) };
 			}
 			for (size_t k = 0; k < geom->points1.size(); ++k) {
-				Point p;
+				// made in place (a point is 640 bytes): dropped again if it needs no unknown
+				Point& p = points.emplace_back();
 				p.a     = sa;
 				p.b     = sb;
 				p.ra    = geom->points1[k] - centreOf(sa);
@@ -661,7 +662,10 @@ void MoreauJeanSolver::action()
 					p.cohesive = cache->operators[k];
 					++keptBlocks;
 				} else {
-					if (!bcm::solver::computeDelassus(dofs, p)) continue; // no free DOF can act on this point
+					if (!bcm::solver::computeDelassus(dofs, p)) { // no free DOF can act on this point
+						points.pop_back();
+						continue;
+					}
 					if (cohesive && cache) {
 						cache->blocks[k]    = p.W;
 						cache->operators[k] = p.cohesive;
@@ -689,7 +693,10 @@ void MoreauJeanSolver::action()
 					if (gap < 0) maxPenetration = std::max(maxPenetration, -gap);
 					// a point whose gap cannot close within this step needs no unknown
 					const Real reach = h * (uf.norm() + um.norm()) * 2;
-					if (gap > reach) continue;
+					if (gap > reach) {
+						points.pop_back();
+						continue;
+					}
 					p.mu         = phys->mu;
 					p.tensionCap = p.shearCap = 0;
 					p.shift      = bcm::law::contactShift(gap, um, phys->en, phys->et, h);
@@ -698,7 +705,6 @@ void MoreauJeanSolver::action()
 					else if (p.r.tail<2>().norm() > p.mu * p.r[0]) p.r.tail<2>() *= p.mu * p.r[0] / p.r.tail<2>().norm();
 				}
 				p.uRef = uf;
-				points.push_back(p);
 				uFree.push_back(uf);
 				grp.keys.push_back(geom->keys[k]);
 			}
@@ -845,9 +851,13 @@ void MoreauJeanSolver::action()
 				// key = point index for interfaces
 				const int                           idx    = g.keys[k];
 				BondedInterfacePhys::DelassusCache& cache  = g.bonded->delassusCache;
-				// the disk operators' eigen-decompositions this step's sweeps made, kept with the blocks
-				if (delassusEvery > 1 && cache.a == p.a && cache.b == p.b && size_t(idx) < cache.kept.size() && cache.kept[size_t(idx)])
-					cache.operators[size_t(idx)] = p.cohesive;
+				// the disk operators' eigen-decompositions this step's sweeps made, kept with the blocks (a decomposition is
+				// made once and never changed: only one the kept operator lacks is copied back)
+				if (delassusEvery > 1 && cache.a == p.a && cache.b == p.b && size_t(idx) < cache.kept.size() && cache.kept[size_t(idx)]) {
+					bcm::law::CohesiveOperator& kept = cache.operators[size_t(idx)];
+					if (p.cohesive.schur.decomposed != kept.schur.decomposed || p.cohesive.tangential.decomposed != kept.tangential.decomposed)
+						kept = p.cohesive;
+				}
 				const bcm::law::InterfaceParameters par    = parametersOf(*g.bonded);
 				bcm::law::CohesivePoint             q      = cohesivePoint(*g.geom, *g.bonded, idx);
 				const bcm::law::CohesivePoint       was    = q;
