@@ -32,6 +32,8 @@ CONFIGS = {
     "rigid20us": ({"rigid_after": 2e-5}, "the same after 20 us"),
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
     "rigid100us": ({"rigid_after": 1e-4}, "the same after 100 us (the measured choice for slow impacts)"),
+    "guard": ({"end_guard": True}, "the defaults, and a quiet end only once no collision is predicted within the next window"),
+    "rigid100us_guard": ({"rigid_after": 1e-4, "end_guard": True}, "rigid fragments after 100 us, with the guarded end"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
     "velocity": ({"convergence": "velocity"}, "NLGS stopped by its sweep's corrections only, not also by the laws' residual (the default until 2026-12-18)"),
