@@ -332,8 +332,10 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         if s.end_time is None and ring[0][0] > 0 and t >= hold_until:  # a state a window ago, after the first step
             then, now = ring[0], ring[-1]
             if now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus:
-                fragments.update()
-                ahead = lookahead.scene_contact_ahead(fragments.cells, fragments.labels, window, guard_margin, (0, 0, -GRAVITY)) if s.end_guard else None
+                ahead = None
+                if s.end_guard:
+                    fragments.update()
+                    ahead = lookahead.scene_contact_ahead(fragments, window, guard_margin, (0, 0, -GRAVITY))
                 if ahead is None:
                     end = "quiet"
                     break

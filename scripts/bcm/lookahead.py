@@ -27,39 +27,24 @@ def _rotations(omega, times):
     return np.eye(3) + np.sin(a)[:, None, None] * K + (1 - np.cos(a))[:, None, None] * (K @ K)
 
 
-def _rigid_motion(masses, centres, velocities, spins, inertias):
-    """The rigid motion of cells moving together: centre, velocity, angular velocity (from the angular momentum)."""
-    M = masses.sum()
-    C = (masses[:, None] * centres).sum(0) / M
-    V = (masses[:, None] * velocities).sum(0) / M
-    d = centres - C
-    L = (masses[:, None] * np.cross(d, velocities - V)).sum(0) + np.einsum("nij,nj->i", inertias, spins)
-    I = inertias.sum(0) + (masses[:, None, None] * ((d * d).sum(1)[:, None, None] * np.eye(3) - d[:, :, None] * d[:, None, :])).sum(0)
-    return C, V, np.linalg.solve(I, L)
-
-
-def contact_ahead(cells, fragment_of, touching_plane, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, max_samples=2000):
+def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, max_samples=2000):
     """The earliest time in (0, horizon] at which a fragment is predicted to touch the plane z = plane_z from above or
-    to come within `margin` of another fragment, or None.  `cells`: dicts with mass, centre, velocity, spin (angular
-    velocity), inertia (3x3, world), vertices (k x 3, world); `fragment_of`: each cell's fragment label;
-    `touching_plane`: labels of fragments touching the plane now."""
+    to come within `margin` of another fragment, or None.  `fragments`: dicts with the rigid motion (center, velocity,
+    angular_velocity, as fragments.Fragment has them) and the cells (dicts with centre and world vertices, k x 3);
+    `touching_plane`: indices of the fragments touching the plane now."""
     if not (horizon > 0 and margin > 0):
         raise ValueError("horizon = %r and margin = %r are invalid: both must be > 0" % (horizon, margin))
-    g = np.asarray(gravity, float)
-    labels = sorted(set(fragment_of))
-    if not cells:
+    if not fragments:
         return None
-    rank = {f: k for k, f in enumerate(labels)}
-    of = np.array([rank[f] for f in fragment_of])
+    g = np.asarray(gravity, float)
+    motions = [tuple(np.asarray(f[key], float) for key in ("center", "velocity", "angular_velocity")) for f in fragments]
+    cells = [c for f in fragments for c in f["cells"]]
+    of = np.array([k for k, f in enumerate(fragments) for _ in f["cells"]])
     centres = np.array([c["centre"] for c in cells], float)
     radii = np.array([np.linalg.norm(np.asarray(c["vertices"]) - c["centre"], axis=1).max() for c in cells])
-    motions, fastest = [], 0.0
-    for k in range(len(labels)):
-        idx = np.nonzero(of == k)[0]
-        arr = lambda key: np.array([cells[i][key] for i in idx], float)
-        C, V, W = _rigid_motion(arr("mass"), centres[idx], arr("velocity"), arr("spin"), arr("inertia"))
-        motions.append((C, V, W))
-        reach = float((np.linalg.norm(centres[idx] - C, axis=1) + radii[idx]).max())
+    fastest = 0.0
+    for k, (C, V, W) in enumerate(motions):
+        reach = float((np.linalg.norm(centres[of == k] - C, axis=1) + radii[of == k]).max())
         fastest = max(fastest, float(np.linalg.norm(V)) + float(np.linalg.norm(W)) * reach + float(np.linalg.norm(g)) * horizon)
     samples = int(min(max_samples, max(2, math.ceil(horizon * fastest / margin))))
     times = np.linspace(0.0, horizon, samples + 1)
@@ -67,17 +52,17 @@ def contact_ahead(cells, fragment_of, touching_plane, horizon, margin, gravity=(
     shifts = np.array([C + times[:, None] * V + 0.5 * times[:, None] ** 2 * g for C, V, _ in motions])
     earliest = None
     # the plane: the lowest vertex of each fragment that touches nothing there now
-    for k, f in enumerate(labels):
-        if f in touching_plane:
+    for k in range(len(fragments)):
+        if k in touching_plane:
             continue
         C = motions[k][0]
-        vertices = np.concatenate([np.asarray(cells[i]["vertices"], float) for i in np.nonzero(of == k)[0]]) - C
+        vertices = np.concatenate([np.asarray(c["vertices"], float) for c in fragments[k]["cells"]]) - C
         lows = shifts[k][:, 2] + (rotations[k][:, 2, :] @ vertices.T).min(1) - plane_z
         hit = np.nonzero((lows <= margin) & (lows < lows[0] - margin))[0]
         if len(hit):
             earliest = times[hit[0]] if earliest is None else min(earliest, times[hit[0]])
     # between fragments: cells as spheres, pairs of different fragments that come within the margin while approaching
-    if len(labels) > 1:
+    if len(fragments) > 1:
         arms = centres - np.array([m[0] for m in motions])[of]
         paths = shifts[of].transpose(1, 0, 2) + np.einsum("ntij,nj->tni", rotations[of], arms)  # (samples + 1, cells, 3)
         other = of[:, None] != of[None, :]
@@ -98,25 +83,24 @@ def contact_ahead(cells, fragment_of, touching_plane, horizon, margin, gravity=(
     return earliest
 
 
-def scene_contact_ahead(cell_ids, labels, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0):
-    """contact_ahead for the YADE scene: the cells' state and shapes (`labels`: each cell's fragment, as
-    fragments.Fragments.labels), and the fragments touching the plane (a real contact with a body that is not a cell)."""
+def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0):
+    """contact_ahead for the YADE scene: `fragments` a fragments.Fragments, whose rigid-body summaries give the motions;
+    the cells' shapes, and the fragments touching the plane (a real contact with a body that is not a cell)."""
     from yade import O
 
-    cells = []
-    cell_set = set(cell_ids)
-    fragment_of = dict(zip(cell_ids, labels))
-    for i in cell_ids:
-        b = O.bodies[i]
-        s = b.state
-        R = np.array(s.ori.toRotationMatrix())
-        cells.append({"mass": s.mass, "centre": np.array(s.pos), "velocity": np.array(s.vel), "spin": np.array(s.angVel),
-                      "inertia": R @ np.diag(np.array(s.inertia)) @ R.T,
-                      "vertices": np.array([np.array(s.pos + s.ori * v) for v in b.shape.v])})
+    summaries = fragments.fragments()
+    index = {i: k for k, f in enumerate(summaries) for i in f.cells}
+    pieces = []
+    for f in summaries:
+        cells = []
+        for i in f.cells:
+            s = O.bodies[i].state
+            cells.append({"centre": np.array(s.pos), "vertices": np.array([np.array(s.pos + s.ori * v) for v in O.bodies[i].shape.v])})
+        pieces.append({"center": f.center, "velocity": f.velocity, "angular_velocity": f.angular_velocity, "cells": cells})
     touching = set()
     for I in O.interactions:
         if not I.isReal or not len(I.geom.points1):
             continue
-        if (I.id1 in cell_set) != (I.id2 in cell_set):
-            touching.add(fragment_of[I.id1 if I.id1 in cell_set else I.id2])
-    return contact_ahead(cells, list(labels), touching, horizon, margin, gravity, plane_z)
+        if (I.id1 in index) != (I.id2 in index):
+            touching.add(index[I.id1 if I.id1 in index else I.id2])
+    return contact_ahead(pieces, touching, horizon, margin, gravity, plane_z)
