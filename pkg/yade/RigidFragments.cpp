@@ -88,13 +88,40 @@ void MoreauJeanSolver::chooseQuietFragments()
 {
 	const size_t nb = scene->bodies->size();
 	const int               labels = fragmentOf.empty() ? 0 : *std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1;
-	std::vector<int>        cells(size_t(labels), 0), latest(size_t(labels), -1);
+	std::vector<int>        cells(size_t(labels), 0), latest(size_t(labels), -1), latestWake(size_t(labels), -1);
 	std::vector<char>       movable(size_t(labels), 1);
+	const Real              h = scene->dt;
+	// A contact to a body outside the fragment (a cell of another one, a plane) touching within the next step at a
+	// relative speed above rigidWakeSpeed (the tangential part counts too: a spinning fragment landing fails in shear).
+	const auto closingFast = [&](const Interaction& I, const CellContactGeom& geom) {
+		const State &s1 = *(*scene->bodies)[I.getId1()]->state, &s2 = *(*scene->bodies)[I.getId2()]->state;
+		for (size_t k = 0; k < geom.points1.size(); ++k) {
+			const Vector3r v1 = s1.vel + s1.angVel.cross(geom.points1[k] - s1.pos), v2 = s2.vel + s2.angVel.cross(geom.points2[k] - s2.pos);
+			const Real     un = (v2 - v1).dot(geom.normal); // < 0: approaching
+			if ((v2 - v1).norm() > rigidWakeSpeed && geom.gap(k) + 2 * h * un <= 0) return true;
+		}
+		return false;
+	};
+	if (rigidWakeRestarts) { // this step's wakes, then every fragment's last one
+		if (lastWakeIter.size() != nb) lastWakeIter.assign(nb, -1);
+		std::vector<char> woken(size_t(labels), 0);
+		for (const auto& I : *scene->interactions) {
+			const auto* geom = asCellContactGeom(static_cast<const IGeom*>(I->geom.get()));
+			if (!I->isReal() || !geom || geom->points1.empty()) continue;
+			const Body::id_t a = I->getId1(), b = I->getId2();
+			if (size_t(std::max(a, b)) >= nb || fragmentOf[a] == fragmentOf[b] || !closingFast(*I, *geom)) continue;
+			if (fragmentOf[a] >= 0) woken[size_t(fragmentOf[a])] = 1;
+			if (fragmentOf[b] >= 0) woken[size_t(fragmentOf[b])] = 1;
+		}
+		for (size_t id = 0; id < nb; ++id)
+			if (fragmentOf[id] >= 0 && woken[size_t(fragmentOf[id])]) lastWakeIter[id] = int(scene->iter);
+	}
 	for (const auto& b : *scene->bodies) {
 		if (!b || size_t(b->id) >= nb || fragmentOf[b->id] < 0) continue;
 		const size_t f = size_t(fragmentOf[b->id]);
 		++cells[f];
 		latest[f] = std::max(latest[f], lastFailureIter[b->id]);
+		if (rigidWakeRestarts) latestWake[f] = std::max(latestWake[f], lastWakeIter[b->id]);
 		movable[f] &= b->isDynamic() && b->state->blockedDOFs == 0 && b->state->mass > 0;
 	}
 	// a cluster of fragments is quiet for long enough only if one of them is (the cluster's last failure is
@@ -126,38 +153,34 @@ void MoreauJeanSolver::chooseQuietFragments()
 			seen.push_back(towards);
 		}
 	}
-	std::vector<int>  clusterCells(size_t(labels), 0), clusterLatest(size_t(labels), -1);
+	std::vector<int>  clusterCells(size_t(labels), 0), clusterLatest(size_t(labels), -1), clusterWake(size_t(labels), -1);
 	std::vector<char> clusterMovable(size_t(labels), 1);
 	for (int f = 0; f < labels; ++f) {
 		const size_t r = size_t(find(f));
 		clusterCells[r] += cells[f];
 		clusterLatest[r] = std::max(clusterLatest[r], latest[f]);
+		clusterWake[r]   = std::max(clusterWake[r], latestWake[f]);
 		clusterMovable[r] &= movable[f];
 	}
-	// A collision can break a fragment that was quiet: one with a contact (to a cell outside its cluster, a plane)
-	// touching within the next step at a relative speed above rigidWakeSpeed moves on its own cells then.  The
-	// tangential part counts too: a spinning fragment landing on the plane fails in shear.
+	// A collision can break a fragment that was quiet: one with a contact to a cell outside its cluster or a plane
+	// closing fast moves on its own cells then.
 	auto clusterOf = [&](Body::id_t id) { return size_t(id) < nb && fragmentOf[id] >= 0 ? find(fragmentOf[id]) : -1; };
-	const Real h   = scene->dt;
 	for (const auto& I : *scene->interactions) {
 		const auto* geom = asCellContactGeom(static_cast<const IGeom*>(I->geom.get()));
 		if (!I->isReal() || !geom || geom->points1.empty()) continue;
 		const int c1 = clusterOf(I->getId1()), c2 = clusterOf(I->getId2());
 		if (c1 == c2 || (c1 >= 0 && !clusterMovable[c1] && c2 >= 0 && !clusterMovable[c2])) continue;
-		const State &s1 = *(*scene->bodies)[I->getId1()]->state, &s2 = *(*scene->bodies)[I->getId2()]->state;
-		for (size_t k = 0; k < geom->points1.size(); ++k) {
-			const Vector3r v1 = s1.vel + s1.angVel.cross(geom->points1[k] - s1.pos), v2 = s2.vel + s2.angVel.cross(geom->points2[k] - s2.pos);
-			const Real     un = (v2 - v1).dot(geom->normal); // < 0: approaching
-			if ((v2 - v1).norm() > rigidWakeSpeed && geom->gap(k) + 2 * h * un <= 0) {
-				if (c1 >= 0) clusterMovable[c1] = 0;
-				if (c2 >= 0) clusterMovable[c2] = 0;
-			}
+		if (closingFast(*I, *geom)) {
+			if (c1 >= 0) clusterMovable[c1] = 0;
+			if (c2 >= 0) clusterMovable[c2] = 0;
 		}
 	}
+	const auto quietSinceWake = [&](int wake) { return wake < 0 || scene->iter + 1 - long(wake) >= rigidAfter; };
 	std::vector<int> rank(size_t(labels), -1);
 	int              count = 0;
 	for (size_t r = 0; r < size_t(labels); ++r) // from the next step on
-		if (find(int(r)) == int(r) && clusterCells[r] >= 2 && clusterMovable[r] && quietLongEnough(clusterLatest[r]))
+		if (find(int(r)) == int(r) && clusterCells[r] >= 2 && clusterMovable[r] && quietLongEnough(clusterLatest[r])
+		    && quietSinceWake(clusterWake[r]))
 			rank[r] = count++;
 	for (size_t id = 0; id < nb; ++id)
 		if (fragmentOf[id] >= 0) rigidOf[id] = rank[size_t(find(fragmentOf[id]))];

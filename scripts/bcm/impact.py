@@ -74,7 +74,9 @@ class ImpactSettings:
     delassus_every (steps an intact interface's points keep their Delassus blocks, >= 1; default DELASSUS_EVERY; MoreauJeanSolver.delassusEvery), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long, or none since the impact, moves as one rigid body, MoreauJeanSolver.rigidAfter
     and rigidAfterUnbroken) and rigid_wake_speed
-    [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed), rigid_intact
+    [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed),
+    rigid_wake_restarts (default True: such a contact restarts the fragment's rigid_after count like a failure, so that it
+    stays free through the collision, MoreauJeanSolver.rigidWakeRestarts; False: free for that step only), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
     points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); flight_steps
     (>= 1: a step after one in which nothing touched and nothing failed is flight_steps × dt long, FlightTimeStepper; a
@@ -130,6 +132,7 @@ class ImpactSettings:
     delassus_every: int = DELASSUS_EVERY
     rigid_after: float = None
     rigid_wake_speed: float = None
+    rigid_wake_restarts: bool = True
     rigid_intact: bool = True
     flight_steps: int = 1
     flight_sweeps: int = 100
@@ -180,8 +183,9 @@ class ImpactSettings:
         if c.rigid_after is not None:
             c.rigid_after = checks.non_negative("rigid_after", c.rigid_after)
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
-        if not isinstance(c.rigid_intact, bool):
-            raise TypeError("rigid_intact = %r: expected True or False" % (c.rigid_intact,))
+        for name in ("rigid_intact", "rigid_wake_restarts"):
+            if not isinstance(getattr(c, name), bool):
+                raise TypeError("%s = %r: expected True or False" % (name, getattr(c, name)))
         if not isinstance(c.end_guard, bool):
             raise TypeError("end_guard = %r: expected True or False" % (c.end_guard,))
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
@@ -271,7 +275,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
                               rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                               rigidAfterUnbroken=bool(s.rigid_after),
-                              rigidWakeSpeed=s.rigid_wake_speed, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
+                              rigidWakeSpeed=s.rigid_wake_speed, rigidWakeRestarts=s.rigid_wake_restarts, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
                               flight_sweeps=s.flight_sweeps)
     O.dt = s.dt
     O.trackEnergy = True

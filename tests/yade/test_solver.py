@@ -591,6 +591,26 @@ class RigidFragments(unittest.TestCase):
         self.assertTrue(hits)              # some contacts closed fast: none of them on a rigid fragment's cell
         self.assertEqual([h for h in hits if h[3] >= 0 or h[4] >= 0], [])
 
+    def test_a_collision_restarts_the_count_when_asked(self):
+        # rigidWakeRestarts: a fragment woken by a contact closing fast is not rigid again before rigidAfter steps
+        # have passed since that wake (without it, it may be at the next step): fewer rigid cell-steps
+        def run(options):
+            since, rigid_cells = [], []
+
+            def check():
+                s = solver()
+                rigid_cells.append(s.rigidCells)
+                since.extend(O.iter - w for r, w in zip(s.rigidOf, s.lastWakeIter) if r >= 0 and w >= 0)
+            self.shatter(steps=80, after_step=check, rigidAfter=10, rigidWakeSpeed=0.05, **options)
+            return since, sum(rigid_cells), list(solver().lastWakeIter)
+        since, rigid, wakes = run(dict(rigidWakeRestarts=True))
+        self.assertTrue(any(w >= 0 for w in wakes))
+        self.assertTrue(since)  # fragments that were woken became rigid again, but not too soon
+        self.assertGreaterEqual(min(since), 10)
+        since_off, rigid_off, wakes_off = run({})
+        self.assertEqual((since_off, wakes_off), ([], []))
+        self.assertLess(rigid, rigid_off)
+
     def test_off_by_default_and_an_intact_particle_stays_free(self):
         self.assertEqual(bcm.MoreauJeanSolver().rigidAfter, 0)
         O.reset()
@@ -603,6 +623,11 @@ class RigidFragments(unittest.TestCase):
             O.step()
         self.assertEqual(solver().nFailed, 0)
         self.assertEqual(solver().rigidCells, 0)
+        # the wake rule: the engine's old one by default, impact.py's measured one (docs/benchmarks.md)
+        self.assertFalse(bcm.MoreauJeanSolver().rigidWakeRestarts)
+        self.assertTrue(ImpactSettings().rigid_wake_restarts)
+        with self.assertRaisesRegex(TypeError, "rigid_wake_restarts = 1: expected True or False"):
+            ImpactSettings(rigid_wake_restarts=1).checked()
 
     def test_an_unbroken_particle_counts_from_the_first_step_when_asked(self):
         # rigidAfterUnbroken: a particle that never failed becomes one rigid body rigidAfter steps after the engine's
