@@ -70,7 +70,7 @@ add("--rigid-wake-speed", type=float, default=D.rigid_wake_speed,
     help="a rigid fragment with a contact closing faster than this [m/s] moves on its own cells in that step (default: 0.01 x velocity)")
 add("--rigid-wake-restarts", action=argparse.BooleanOptionalAction, default=D.rigid_wake_restarts,
     help="with --rigid-after: such a contact restarts the fragment's count like a failure, so that it stays on its own "
-         "cells for --rigid-after after the collision; --no-rigid-wake-restarts: freed for that step only (default %(default)s)")
+         "cells for --rigid-after after the collision; else it is freed for that step only (default %(default)s)")
 add("--rigid-intact", action=argparse.BooleanOptionalAction, default=D.rigid_intact,
     help="an intact fragment none of whose points opened or slipped moves as one rigid body when its inner impulses "
          "stay inside their caps, checked every step, else the step is solved again with its cells free (default %(default)s)")

@@ -84,7 +84,7 @@ class ImpactSettings:
     NLGS took more sweeps ends the flight until a step touches again); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
     over when, over the last `window`, no interface failed and contacts dissipated less than
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
-    seconds on the plane); failing that, the run stops at max_time after contact. end_guard: before it ends quiet, the
+    seconds on the plane); failing that, the run stops at max_time after contact. end_guard (default True): before it ends quiet, the
     run also asks whether a fragment, moving on as a rigid body, would touch the plane or come closer to another
     fragment within the next window (bcm.lookahead), and goes on until then if so. end_time [s]: run
     exactly that long after contact instead (for comparing runs at one instant). landing: 'random'
@@ -139,7 +139,7 @@ class ImpactSettings:
     points_per_interface: int = 3
     quiet: float = 1e-3
     window: float = None
-    end_guard: bool = False
+    end_guard: bool = True
     max_time: float = None
     end_time: float = None
     shape: str = "icosahedron"

@@ -65,7 +65,7 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["law"], "plastic")
         self.assertGreater(r["D_w"], 0)
         self.assertEqual(r["W_stored"], 0.0)
-        self.assertGreaterEqual(r["W_plastic"], 0.0)
+        self.assertGreaterEqual(r["W_plastic"], -1e-12 * r["W_k_minus"])  # a sum of non-negative works, to round-off
         self.assertGreater(r["W_fracture_stored"], 0.0)  # failed interfaces: all the work they dissipated
         self.assertLess(r["energy_closure_error"], 1e-9)
         self.assertEqual(small_impact(10.0, seed=2)["W_plastic"], 0.0)  # the reversible default has none
@@ -222,9 +222,10 @@ class Outputs(unittest.TestCase):
 
     def test_the_end_guard_waits_for_a_collision_the_quiet_window_would_miss(self):
         # 20 cells at 10 m/s: quiet over 30 µs at step 640 while a fragment is still on its way to another; the guard
-        # predicts it and the run goes on past that collision (the same failures, less kinetic energy left)
+        # (on by default) predicts it and the run goes on past that collision (the same failures, less kinetic energy left)
+        self.assertTrue(ImpactSettings().end_guard)
         case = dict(cells=20, seed=2, velocity=10.0, window=3e-5, max_sweeps=1000)
-        plain, guarded = run(ImpactSettings(**case), progress=None), run(ImpactSettings(end_guard=True, **case), progress=None)
+        plain, guarded = run(ImpactSettings(end_guard=False, **case), progress=None), run(ImpactSettings(**case), progress=None)
         self.assertEqual(plain["end_guard_holds"], 0)
         self.assertGreaterEqual(guarded["end_guard_holds"], 1)
         self.assertGreater(guarded["steps"], plain["steps"])
