@@ -50,6 +50,7 @@ CONFIGS = {
     "flight10s50": ({"flight_steps": 10, "flight_sweeps": 50}, "10 dt, a long step above 50 sweeps ends the flight"),
     "flight10s200": ({"flight_steps": 10, "flight_sweeps": 200}, "10 dt, a long step above 200 sweeps ends the flight"),
     "nlgsonly": ({"newton_after": 0}, "NLGS alone: no step handed to Newton (the default until 2026-12-22)"),
+    "newtonit100": ({"max_iterations": 100}, "Newton, when NLGS hands it a step, allowed 100 iterations instead of 30"),
     "newton300": ({"newton_after": 300}, "a step still unsolved after 300 NLGS sweeps goes to Newton from NLGS's iterate (default: 1000)"),
     "delassus1": ({"delassus_every": 1}, "every point's Delassus block computed every step (the default until 2026-12-22; default: intact interfaces keep theirs 100 steps)"),
     "flighttol3": ({"flight_tol": 1e-3}, "steps in which nothing touches solved to tol 1e-3 (MoreauJeanSolver.flightTolerance)"),

@@ -52,7 +52,7 @@ add("--convergence", default=D.convergence, choices=CONVERGENCE_MEASURES,
     help="NLGS convergence measure: the corrections a sweep still made ('velocity'), the impulses' change ('impulse'), "
          "the laws' natural residual after the sweep ('residual'), or either of 'velocity' and 'residual' "
          "('velocityOrResidual') (default %(default)s)")
-add("--max-iterations", type=int, default=D.max_iterations, help="Newton iterations per step before NLGS takes the step over (default %(default)s)")
+add("--max-iterations", type=int, default=D.max_iterations, help="Newton iterations per step (--solver newton, or a step NLGS handed over: --newton-after) before NLGS takes the step (back) over (default %(default)s)")
 add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal step, in units of each point's compliance (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
 add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")
