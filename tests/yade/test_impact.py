@@ -77,6 +77,13 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["end_criterion"], "quiet")
         self.assertNotEqual(r["sweeps_total"], small_impact(6.0)["sweeps_total"])  # another stopping rule, not the default's
 
+    def test_newton_takes_over_unsolved_steps_with_up_to_100_iterations(self):
+        run(ImpactSettings(velocity=6.0, end_time=1e-6, **SMALL), progress=None)
+        solver = O.engines[-1]
+        self.assertEqual((solver.newtonAfter, solver.maxIterations), (1000, 100))
+        run(ImpactSettings(velocity=6.0, max_iterations=7, end_time=1e-6, **SMALL), progress=None)
+        self.assertEqual(O.engines[-1].maxIterations, 7)
+
     def test_compression_passes_reach_the_solver_and_close_the_budget(self):
         r = run(ImpactSettings(velocity=6.0, compression_passes=1, **SMALL), progress=None)
         self.assertEqual(O.engines[-1].compressionPasses, 1)
