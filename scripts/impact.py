@@ -67,7 +67,8 @@ add("--rigid-after", type=float, default=D.rigid_after,
     help="a fragment whose cells saw no failure for this long [s], or none since the impact, moves as one rigid body (default: never; counted in "
          "steps of dt, so steps in flight, --flight-steps, make the wait longer)")
 add("--rigid-wake-speed", type=float, default=D.rigid_wake_speed,
-    help="a rigid fragment with a contact closing faster than this [m/s] moves on its own cells in that step (default: 0.01 x velocity)")
+    help="a rigid fragment with a contact closing faster than this [m/s] moves on its own cells (in that step, or with "
+         "--rigid-wake-restarts for --rigid-after after it; default: 0.01 x velocity)")
 add("--rigid-wake-restarts", action=argparse.BooleanOptionalAction, default=D.rigid_wake_restarts,
     help="with --rigid-after: such a contact restarts the fragment's count like a failure, so that it stays on its own "
          "cells for --rigid-after after the collision; else it is freed for that step only (default %(default)s)")

@@ -74,7 +74,7 @@ class ImpactSettings:
     delassus_every (steps an intact interface's points keep their Delassus blocks, >= 1; default DELASSUS_EVERY; MoreauJeanSolver.delassusEvery), rigid_after [s] (None or 0: never; else a fragment
     whose cells saw no failure for that long, or none since the impact, moves as one rigid body, MoreauJeanSolver.rigidAfter
     and rigidAfterUnbroken) and rigid_wake_speed
-    [m/s] (None: 0.01 velocity; a contact closing faster frees it for a step, MoreauJeanSolver.rigidWakeSpeed),
+    [m/s] (None: 0.01 velocity; a contact closing faster frees it, MoreauJeanSolver.rigidWakeSpeed),
     rigid_wake_restarts (default True: such a contact restarts the fragment's rigid_after count like a failure, so that it
     stays free through the collision, MoreauJeanSolver.rigidWakeRestarts; False: free for that step only), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its

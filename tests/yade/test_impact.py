@@ -65,7 +65,7 @@ class Outputs(unittest.TestCase):
         self.assertEqual(r["law"], "plastic")
         self.assertGreater(r["D_w"], 0)
         self.assertEqual(r["W_stored"], 0.0)
-        self.assertGreaterEqual(r["W_plastic"], -1e-12 * r["W_k_minus"])  # a sum of non-negative works, to round-off
+        self.assertGreaterEqual(r["W_plastic"], -1e-12 * r["W_k_minus"])  # each step's plastic work is >= 0; what failed interfaces hand to fracture is subtracted again: 0 to round-off
         self.assertGreater(r["W_fracture_stored"], 0.0)  # failed interfaces: all the work they dissipated
         self.assertLess(r["energy_closure_error"], 1e-9)
         self.assertEqual(small_impact(10.0, seed=2)["W_plastic"], 0.0)  # the reversible default has none
