@@ -36,6 +36,7 @@ CONFIGS = {
     "rigid100us_onestep": ({"rigid_after": 1e-4, "rigid_wake_restarts": False},
                            "rigid fragments after 100 us, a fast-closing contact freeing them for its step only (the rule before 2026-12-24)"),
     "plastic": ({"law": "plastic"}, "the plastic reading of the law: an opening or slip is kept as an inelastic displacement, its work dissipated"),
+    "plastic5000": ({"law": "plastic", "max_sweeps": 5000}, "the plastic reading, NLGS allowed 5000 sweeps per step instead of 3000"),
     "plasticfree": ({"law": "plastic", "rigid_intact": False}, "the plastic reading, every cell on its own"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
