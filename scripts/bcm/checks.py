@@ -33,6 +33,13 @@ def non_negative(name, value):
     return real(name, value, lo=0)
 
 
+def boolean(name, value):
+    """True or False (not 0, 1 or a string); returns it."""
+    if not isinstance(value, bool):
+        raise TypeError("%s = %s: expected True or False" % (name, _describe(value)))
+    return value
+
+
 def integer(name, value, lo=None, hi=None):
     """An integer (bool excluded) within [lo, hi]; returns it as int."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):

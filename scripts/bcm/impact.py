@@ -174,8 +174,7 @@ class ImpactSettings:
         c.newton_rho = checks.real("newton_rho", c.newton_rho, 0, 1e12, lo_open=True)
         c.max_sweeps = checks.integer("max_sweeps", c.max_sweeps, 1)
         c.points_per_interface = checks.integer("points_per_interface", c.points_per_interface, 3)
-        if not isinstance(c.warm_start, bool):
-            raise TypeError("warm_start = %r: expected True or False" % (c.warm_start,))
+        c.warm_start = checks.boolean("warm_start", c.warm_start)
         c.warm_start_order = checks.integer("warm_start_order", c.warm_start_order, 1, 2)
         if c.sweep_order not in ("forward", "alternating", "random"):
             raise ValueError("sweep_order = %r is invalid: must be 'forward', 'alternating' or 'random'" % (c.sweep_order,))
@@ -183,11 +182,9 @@ class ImpactSettings:
         if c.rigid_after is not None:
             c.rigid_after = checks.non_negative("rigid_after", c.rigid_after)
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
-        for name in ("rigid_intact", "rigid_wake_restarts"):
-            if not isinstance(getattr(c, name), bool):
-                raise TypeError("%s = %r: expected True or False" % (name, getattr(c, name)))
-        if not isinstance(c.end_guard, bool):
-            raise TypeError("end_guard = %r: expected True or False" % (c.end_guard,))
+        c.rigid_intact = checks.boolean("rigid_intact", c.rigid_intact)
+        c.rigid_wake_restarts = checks.boolean("rigid_wake_restarts", c.rigid_wake_restarts)
+        c.end_guard = checks.boolean("end_guard", c.end_guard)
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
         c.flight_sweeps = checks.integer("flight_sweeps", c.flight_sweeps, 0)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
