@@ -107,6 +107,7 @@ add_library(bcm_core STATIC
   pkg/geometry/CellPairContact.cpp
   pkg/solver/ContactProblem.cpp
   pkg/solver/Nlgs.cpp
+  pkg/solver/IndependentParts.cpp
   pkg/solver/LawResidual.cpp
   pkg/solver/ProximalNewton.cpp
   pkg/solver/RigidAggregate.cpp
@@ -215,6 +216,7 @@ if(BCM_BUILD_TESTS)
     tests/unit/test_rigid_aggregate.cpp
     tests/unit/test_inner_impulses.cpp
     tests/unit/test_disjoint_sets.cpp
+    tests/unit/test_independent_parts.cpp
   )
   target_link_libraries(bcm_unit_tests PRIVATE bcm_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)

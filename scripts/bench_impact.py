@@ -38,6 +38,7 @@ CONFIGS = {
     "plastic": ({"law": "plastic"}, "the plastic reading of the law: an opening or slip is kept as an inelastic displacement, its work dissipated"),
     "plastic5000": ({"law": "plastic", "max_sweeps": 5000}, "the plastic reading, NLGS allowed 5000 sweeps per step instead of 3000"),
     "plasticfree": ({"law": "plastic", "rigid_intact": False}, "the plastic reading, every cell on its own"),
+    "whole": ({"independent_parts": False}, "each step's problem solved as one, its independent parts (fragments no longer touching) together (the rule until 2026-12-25)"),
     "free": ({"rigid_intact": False}, "every cell on its own: no intact fragment solved as a checked rigid body"),
     "residual": ({"convergence": "residual"}, "NLGS stopped by the laws' natural residual instead of the sweep's corrections"),
     "velocity": ({"convergence": "velocity"}, "NLGS stopped by its sweep's corrections only, not also by the laws' residual (the default until 2026-12-18)"),

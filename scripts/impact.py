@@ -75,6 +75,9 @@ add("--rigid-wake-restarts", action=argparse.BooleanOptionalAction, default=D.ri
 add("--rigid-intact", action=argparse.BooleanOptionalAction, default=D.rigid_intact,
     help="an intact fragment none of whose points opened or slipped moves as one rigid body when its inner impulses "
          "stay inside their caps, checked every step, else the step is solved again with its cells free (default %(default)s)")
+add("--independent-parts", action=argparse.BooleanOptionalAction, default=D.independent_parts,
+    help="the parts of a step's problem that share no moving body (fragments no longer touching) solved one after the "
+         "other, each to its own tolerance; else all of it as one (default %(default)s)")
 add("--flight-steps", type=int, default=D.flight_steps,
     help="a step after one in which nothing touched and nothing failed is this many dt long (FlightTimeStepper); "
          "a contact shortens it to dt, so that every collision lasts dt; 1: every step dt (default %(default)s)")
@@ -147,7 +150,7 @@ settings = ImpactSettings(
     law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
     en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
-    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_wake_restarts=args.rigid_wake_restarts, rigid_intact=args.rigid_intact, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
+    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_wake_restarts=args.rigid_wake_restarts, rigid_intact=args.rigid_intact, independent_parts=args.independent_parts, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
     check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol, newton_after=args.newton_after, delassus_every=args.delassus_every,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, end_guard=args.end_guard, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)

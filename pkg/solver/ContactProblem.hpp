@@ -59,6 +59,7 @@ namespace solver {
 		int    joiningPoints = 0; // NLGS in domains: points joining two domains
 		int    andersonRestarts = 0; // NLGS: times Anderson's memory was dropped (Settings::andersonRestart)
 		int    pairedPoints = 0; // NLGS: points a sweep updated in pairs (Settings::pairedUpdates)
+		int    parts = 1;        // solveByParts: the independent parts solved one after the other (IndependentParts.hpp)
 		std::vector<double> history; // NLGS with Settings::recordHistory: the measure after each sweep
 		std::vector<double> lawHistory; // ... and the laws' residual where it was tested (VelocityOrResidual; -1 elsewhere)
 	};

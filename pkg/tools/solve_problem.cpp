@@ -3,8 +3,10 @@
 // timing solvers on the hard steps of a real impact:
 //     build/bcm_solve_problem FILE [tolerance=1e-4] [measure=velocity|impulse|residual|velocityOrResidual]
 //                             [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V]
-//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [kernels=best|baseline] [history=0|1] [repeat=N]
-// Settings not given are the step's own.
+//                             [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [kernels=best|baseline] [parts=0|1] [history=0|1] [repeat=N]
+// Settings not given are the step's own; parts=1 (default, as MoreauJeanSolver.independentParts) solves the problem's
+// independent parts one after the other, parts=0 all of it as one.
+#include "solver/IndependentParts.hpp"
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
 #include <algorithm>
@@ -87,13 +89,14 @@ void assignSlabs(const Problem& problem, Settings& settings)
 int main(int argc, char** argv)
 {
 	if (argc < 2) {
-		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [kernels=best|baseline] [domains=N] [threads=N] [history=0|1] [repeat=N]\n", argv[0]);
+		std::fprintf(stderr, "usage: %s FILE [tolerance=X] [measure=M] [maxSweeps=N] [anderson=N] [andersonRestart=G] [sweepLayoutAfter=N] [residualEvery=N] [compressionPasses=N] [velocityFloor=V] [order=forward|alternating|random] [relaxation=W] [paired=0|1] [prefetchAbove=N] [kernels=best|baseline] [domains=N] [threads=N] [parts=0|1] [history=0|1] [repeat=N]\n", argv[0]);
 		return 2;
 	}
 	try {
 		const Problem problem  = readProblem(argv[1]);
 		Settings      settings = problem.settings;
 		int           repeat   = 1;
+		bool          byParts  = true;
 		const std::map<std::string, Measure> measures { { "velocity", Measure::Velocity }, { "impulse", Measure::Impulse }, { "residual", Measure::Residual }, { "velocityOrResidual", Measure::VelocityOrResidual } };
 		const std::map<std::string, SweepOrder> orders { { "forward", SweepOrder::Forward }, { "alternating", SweepOrder::Alternating }, { "random", SweepOrder::Random } };
 		for (int k = 2; k < argc; ++k) {
@@ -118,10 +121,11 @@ int main(int argc, char** argv)
 				settings.vectorKernels = value == "best" ? VectorKernels::Best : VectorKernels::Baseline;
 			}
 			else if (key == "history") settings.recordHistory = numberOf<int>(key, value) != 0;
+			else if (key == "parts") byParts = numberOf<int>(key, value) != 0;
 			else if (key == "repeat") repeat = std::max(1, numberOf<int>(key, value));
 			else if (key == "domains") settings.domains = std::max(1, numberOf<int>(key, value));
 			else if (key == "threads") settings.threads = std::max(1, numberOf<int>(key, value));
-			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, kernels, domains, threads, history, repeat)");
+			else throw std::invalid_argument("unknown or bad argument '" + arg + "' (tolerance, measure, maxSweeps, anderson, andersonRestart, sweepLayoutAfter, residualEvery, compressionPasses, velocityFloor, order, relaxation, paired, prefetchAbove, kernels, domains, threads, parts, history, repeat)");
 		}
 		if (settings.domains > 1) assignSlabs(problem, settings);
 		Report                rep;
@@ -136,13 +140,13 @@ int main(int argc, char** argv)
 			bodies        = problem.bodies;
 			points        = problem.points;
 			const auto t0 = std::chrono::steady_clock::now();
-			rep           = solve(bodies, points, settings);
+			rep           = byParts ? solveByParts(bodies, points, settings, solve) : solve(bodies, points, settings);
 			seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 		}
 		seconds /= repeat;
-		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"start_law_residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f, \"solution\": \"%016llx\"}\n",
+		std::printf("{\"step\": %ld, \"points\": %zu, \"bodies\": %zu, \"sweeps\": %d, \"converged\": %s, \"residual\": %.6g, \"start_law_residual\": %.6g, \"seconds\": %.6g, \"ns_per_update\": %.1f, \"parts\": %d, \"solution\": \"%016llx\"}\n",
 		            problem.step, problem.points.size(), problem.bodies.size(), rep.sweeps, rep.converged ? "true" : "false", rep.residual, startResidual, seconds,
-		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0., static_cast<unsigned long long>(fingerprint(bodies, points)));
+		            rep.updates > 0 ? 1e9 * seconds / double(rep.updates) : 0., rep.parts, static_cast<unsigned long long>(fingerprint(bodies, points)));
 		if (settings.recordHistory) { // the measure after each sweep, and the laws' residual where it was tested (else -1)
 			std::printf("{\"history\": [");
 			for (size_t k = 0; k < rep.history.size(); ++k) std::printf("%s%.4g", k ? ", " : "", rep.history[k]);

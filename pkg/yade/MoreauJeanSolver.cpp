@@ -4,6 +4,7 @@
 #include "common/DisjointSets.hpp"
 #include "common/Validation.hpp"
 #include "law/InterfaceLaw.hpp"
+#include "solver/IndependentParts.hpp"
 #include "solver/InnerImpulses.hpp"
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
@@ -780,9 +781,22 @@ void MoreauJeanSolver::action()
 		else {
 			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
 			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
-			const bool handOver = newtonAfter > 0 && newtonAfter < set.maxSweeps && largestCluster(points, dofs) <= newtonMaxBodies;
-			if (!handOver) fallback = bcm::solver::solve(dofs, points, set);
-			else fallback = nlgsThenNewton(dofs, points, set, newtonAfter, ns, newton, rep, newtonSteps, newtonSolvedSteps, newtonTime);
+			// one part of the step's problem (or all of it): Newton's reports of the parts it took over summed into rep
+			auto solvePart = [&](std::vector<BodyDofs>& partDofs, std::vector<Point>& partPoints, const bcm::solver::Settings& partSet) {
+				const bool handOver = newtonAfter > 0 && newtonAfter < partSet.maxSweeps && largestCluster(partPoints, partDofs) <= newtonMaxBodies;
+				if (!handOver) return bcm::solver::solve(partDofs, partPoints, partSet);
+				bcm::solver::Report       newtonPart;
+				const bcm::solver::Report nlgs = nlgsThenNewton(partDofs, partPoints, partSet, newtonAfter, ns, newton, newtonPart, newtonSteps, newtonSolvedSteps, newtonTime);
+				rep.sweeps += newtonPart.sweeps;
+				rep.outer += newtonPart.outer;
+				rep.updates += newtonPart.updates;
+				rep.factorizations += newtonPart.factorizations;
+				rep.linearIterations += newtonPart.linearIterations;
+				rep.residual  = std::max(rep.residual, newtonPart.residual);
+				rep.converged = rep.converged && newtonPart.converged;
+				return nlgs;
+			};
+			fallback = independentParts ? bcm::solver::solveByParts(dofs, points, set, solvePart) : solvePart(dofs, points, set);
 			if (!dumpFile.empty() && fallback.sweeps > dumpSweepsAbove) bcm::solver::writeProblem(dumpFile + "." + std::to_string(scene->iter), before);
 		}
 		solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -803,6 +817,7 @@ void MoreauJeanSolver::action()
 		newtonUpdates += rep.updates;
 		nPoints = int(points.size());
 		joiningPoints = fallback.joiningPoints;
+		nParts        = fallback.parts;
 		for (size_t k = 0; k < rigid.size(); ++k) // the members' velocities in their fragment's motion
 			for (size_t m = 0; m < rigid[k].ids.size(); ++m) {
 				const bcm::solver::Twist t = bcm::solver::memberMotion(rigid[k].body, { dofs[nb + k].v, dofs[nb + k].w }, rigid[k].members[m].position);

@@ -78,7 +78,9 @@ class ImpactSettings:
     rigid_wake_restarts (default True: such a contact restarts the fragment's rigid_after count like a failure, so that it
     stays free through the collision, MoreauJeanSolver.rigidWakeRestarts; False: free for that step only), rigid_intact
     (an intact fragment none of whose points opened or slipped is solved as one rigid body and checked against its
-    points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact): the solver's knobs (MoreauJeanSolver); flight_steps
+    points' caps, solved again free if refused: no approximation, MoreauJeanSolver.rigidIntact), independent_parts (default True:
+    the parts of a step's problem that share no moving body, fragments no longer touching, solved one after the other,
+    each to its own tolerance, MoreauJeanSolver.independentParts; False: all of it as one): the solver's knobs (MoreauJeanSolver); flight_steps
     (>= 1: a step after one in which nothing touched and nothing failed is flight_steps × dt long, FlightTimeStepper; a
     contact shortens it to dt, so that every collision lasts dt; 1: every step dt) and flight_sweeps (a long step whose
     NLGS took more sweeps ends the flight until a step touches again); points_per_interface; quiet, window [s] (None: D/v) and max_time [s] (None: 20 D/v): the impact is
@@ -134,6 +136,7 @@ class ImpactSettings:
     rigid_wake_speed: float = None
     rigid_wake_restarts: bool = True
     rigid_intact: bool = True
+    independent_parts: bool = True
     flight_steps: int = 1
     flight_sweeps: int = 100
     points_per_interface: int = 3
@@ -183,6 +186,7 @@ class ImpactSettings:
             c.rigid_after = checks.non_negative("rigid_after", c.rigid_after)
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
         c.rigid_intact = checks.boolean("rigid_intact", c.rigid_intact)
+        c.independent_parts = checks.boolean("independent_parts", c.independent_parts)
         c.rigid_wake_restarts = checks.boolean("rigid_wake_restarts", c.rigid_wake_restarts)
         c.end_guard = checks.boolean("end_guard", c.end_guard)
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
@@ -249,6 +253,21 @@ class _Progress:
             self.last = now
 
 
+def engines_for(settings):
+    """The engine list of an impact with these (checked) ImpactSettings: the solver's knobs, the contact points, the
+    flight steps; what run() puts in O.engines, for scripts that build their own scene (several particles, say)."""
+    s = settings
+    return scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, convergence=s.convergence, max_sweeps=s.max_sweeps,
+                         maxIterations=s.max_iterations, newtonRho=s.newton_rho,
+                         points_per_interface=s.points_per_interface, point_placement=s.interface_points,
+                         warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
+                         andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
+                         rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
+                         rigidAfterUnbroken=bool(s.rigid_after),
+                         rigidWakeSpeed=s.rigid_wake_speed, rigidWakeRestarts=s.rigid_wake_restarts, rigidIntact=s.rigid_intact, independentParts=s.independent_parts, flight_steps=s.flight_steps,
+                         flight_sweeps=s.flight_sweeps)
+
+
 def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_every=20, dump_dir=None, dump_above=1000):
     """Runs one impact in a fresh scene (O.reset()) and returns its results (a flat dict, see README).
 
@@ -265,15 +284,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                               orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
-    O.engines = scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, convergence=s.convergence, max_sweeps=s.max_sweeps,
-                              maxIterations=s.max_iterations, newtonRho=s.newton_rho,
-                              points_per_interface=s.points_per_interface, point_placement=s.interface_points,
-                              warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                              andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
-                              rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
-                              rigidAfterUnbroken=bool(s.rigid_after),
-                              rigidWakeSpeed=s.rigid_wake_speed, rigidWakeRestarts=s.rigid_wake_restarts, rigidIntact=s.rigid_intact, flight_steps=s.flight_steps,
-                              flight_sweeps=s.flight_sweeps)
+    O.engines = engines_for(s)
     O.dt = s.dt
     O.trackEnergy = True
     O.timingEnabled = True

@@ -1088,3 +1088,38 @@ class FlightSteps(unittest.TestCase):
             ImpactSettings(flight_sweeps=-1).checked()
         with self.assertRaisesRegex(ValueError, "flight_sweeps"):
             bcm.scene.engines(flight_steps=2, flight_sweeps=-1)
+
+
+class IndependentParts(unittest.TestCase):
+    """MoreauJeanSolver.independentParts: a scene's parts that share no moving body solved one after the other."""
+
+    def run_scene(self, with_second, steps=40, **options):
+        """Particle A (12 cells) dropped on the plane, alone or beside particle B (20 cells, 4 mm away, faster): A's cells'
+        states after `steps` steps, and the largest nParts seen."""
+        O.reset()
+        a = bcm.build_particle(n_cells=12, seed=2, orientation="random")
+        bcm.scene.place_above_plane(a, gap=1e-6, velocity=(0, 0, -5.0))
+        if with_second:
+            b = bcm.build_particle(n_cells=20, seed=5, orientation="random", center=(4e-3, 0, 0))
+            bcm.scene.place_above_plane(b, gap=1e-6, velocity=(0, 0, -8.0))
+        bcm.scene.add_plane(0.0)
+        # an explicit velocity floor: the engine's default (1e-9 of the fastest body) would make the scene's measure
+        # depend on B
+        O.engines = bcm.scene.engines(tolerance=1e-5, max_sweeps=3000, velocityFloor=0.5, **options)
+        O.dt = 2e-7
+        parts = 0
+        for _ in range(steps):
+            O.step()
+            parts = max(parts, solver().nParts)
+        return [tuple(O.bodies[i].state.pos) + tuple(O.bodies[i].state.vel) + tuple(O.bodies[i].state.angVel) for i in a.cell_ids], parts
+
+    def test_a_particle_moves_beside_another_as_it_moves_alone(self):
+        alone, parts_alone = self.run_scene(False)
+        beside, parts_beside = self.run_scene(True)
+        self.assertEqual(parts_alone, 1)
+        self.assertEqual(parts_beside, 2)
+        self.assertEqual(alone, beside)  # to the bit
+        # solved as one problem, A's steps stop when the two particles' summed measure does: another trajectory
+        together, parts = self.run_scene(True, independentParts=False)
+        self.assertEqual(parts, 1)
+        self.assertNotEqual(alone, together)
