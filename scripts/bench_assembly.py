@@ -17,6 +17,7 @@ from yade import O
 
 CONFIGS = {
     "parts": ({}, "the defaults: independent parts solved one after the other (MoreauJeanSolver.independentParts)"),
+    "parts2": ({"threads": 2}, "the defaults, the independent parts solved side by side on 2 threads (the same bits as on 1)"),
     "whole": ({"independent_parts": False}, "each step's problem solved as one (the rule until 2026-12-25)"),
 }
 

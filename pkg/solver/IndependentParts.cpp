@@ -1,6 +1,8 @@
 #include "IndependentParts.hpp"
 #include "common/DisjointSets.hpp"
 #include <algorithm>
+#include <exception>
+#include <numeric>
 
 namespace bcm {
 namespace solver {
@@ -36,47 +38,67 @@ namespace solver {
 		if (settings.domains > 1 || points.empty()) return solvePart(bodies, points, settings);
 		const std::vector<Part> parts = independentParts(points, bodies);
 		if (parts.size() == 1) return solvePart(bodies, points, settings);
-		const bool          ordered = settings.baseOrder.size() == points.size();
-		std::vector<int>    localBody(bodies.size(), -1), localPoint(points.size(), -1), partOfPoint(points.size(), -1);
-		for (size_t j = 0; j < parts.size(); ++j)
+		const size_t     n = parts.size();
+		std::vector<int> localBody(bodies.size(), -1), localPoint(points.size(), -1), partOfPoint(points.size(), -1);
+		for (size_t j = 0; j < n; ++j)
 			for (size_t i = 0; i < parts[j].points.size(); ++i) {
 				localPoint[parts[j].points[i]]  = int(i);
 				partOfPoint[parts[j].points[i]] = int(j);
 			}
-		// each part's base order: the whole problem's, restricted to it
-		std::vector<std::vector<size_t>> orders(parts.size());
-		if (ordered)
-			for (size_t k : settings.baseOrder) orders[size_t(partOfPoint[k])].push_back(size_t(localPoint[k]));
-		Report merged;
-		merged.parts = int(parts.size());
-		merged.sweeps = -1;
-		std::vector<BodyDofs> partBodies;
-		std::vector<Point>    partPoints;
-		Settings              partSettings = settings;
-		for (size_t j = 0; j < parts.size(); ++j) {
-			const Part& part = parts[j];
-			partBodies.clear();
-			for (size_t i = 0; i < part.bodies.size(); ++i) {
-				localBody[part.bodies[i]] = int(i);
-				partBodies.push_back(bodies[part.bodies[i]]);
+		// each part as a problem of its own: its bodies in ascending order, its points in their stored order with their
+		// bodies' indices into its own, the whole problem's base order restricted to it
+		std::vector<std::vector<BodyDofs>> partBodies(n);
+		std::vector<std::vector<Point>>    partPoints(n);
+		std::vector<Settings>              partSettings(n, settings);
+		for (size_t j = 0; j < n; ++j) {
+			partSettings[j].baseOrder.clear();
+			for (size_t i = 0; i < parts[j].bodies.size(); ++i) {
+				localBody[parts[j].bodies[i]] = int(i);
+				partBodies[j].push_back(bodies[parts[j].bodies[i]]);
 			}
-			partPoints.clear();
-			for (size_t k : part.points) {
-				Point& p = partPoints.emplace_back(points[k]);
+			partPoints[j].reserve(parts[j].points.size());
+			for (size_t k : parts[j].points) {
+				Point& p = partPoints[j].emplace_back(points[k]);
 				p.a      = localBody[size_t(p.a)];
 				p.b      = localBody[size_t(p.b)];
 			}
-			partSettings.baseOrder = std::move(orders[j]);
-			Report r               = solvePart(partBodies, partPoints, partSettings);
+		}
+		if (settings.baseOrder.size() == points.size())
+			for (size_t k : settings.baseOrder) partSettings[size_t(partOfPoint[k])].baseOrder.push_back(size_t(localPoint[k]));
+		// side by side on up to settings.threads threads, the largest parts first; each part's solve reads and writes its
+		// own copies only, so the results do not depend on the threads
+		std::vector<size_t> bySize(n);
+		std::iota(bySize.begin(), bySize.end(), 0);
+		std::stable_sort(bySize.begin(), bySize.end(), [&](size_t x, size_t y) { return parts[x].points.size() > parts[y].points.size(); });
+		std::vector<Report>             reports(n);
+		std::vector<std::exception_ptr> failures(n);
+		const int                       threads = int(std::min<size_t>(size_t(std::max(1, settings.threads)), n));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+		for (long q = 0; q < long(n); ++q) {
+			const size_t j = bySize[size_t(q)];
+			try {
+				reports[j] = solvePart(partBodies[j], partPoints[j], partSettings[j]);
+			} catch (...) {
+				failures[j] = std::current_exception();
+			}
+		}
+		for (const auto& failure : failures)
+			if (failure) std::rethrow_exception(failure);
+		Report merged;
+		merged.parts  = int(n);
+		merged.sweeps = -1;
+		for (size_t j = 0; j < n; ++j) {
+			const Part& part = parts[j];
 			for (size_t i = 0; i < part.bodies.size(); ++i)
-				if (!partBodies[i].fixed) bodies[part.bodies[i]] = partBodies[i];
+				if (!partBodies[j][i].fixed) bodies[part.bodies[i]] = partBodies[j][i];
 			for (size_t i = 0; i < part.points.size(); ++i) {
-				Point& p = points[part.points[i]];
+				Point&    p = points[part.points[i]];
 				const int a = p.a, b = p.b;
-				p           = partPoints[i];
+				p           = partPoints[j][i];
 				p.a         = a;
 				p.b         = b;
 			}
+			Report& r        = reports[j];
 			merged.converged = merged.converged && r.converged;
 			merged.residual  = std::max(merged.residual, r.residual);
 			merged.updates += r.updates;

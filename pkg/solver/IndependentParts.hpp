@@ -29,7 +29,9 @@ namespace solver {
 	// out in their stored order (its points' body indices into its own bodies), the settings' base order restricted to
 	// it, then its bodies' velocities and its points copied back: the part's problem exactly as it would be posed alone.
 	// A problem of one part is given to solvePart as it is.  Settings with domains (> 1) are not split: their slabs are
-	// the whole problem's.  The reports merged: sweeps and history those of the part that took the most sweeps (the
+	// the whole problem's.  With settings.threads > 1 the parts are solved side by side on that many threads (the
+	// largest first; solvePart must then be safe to call concurrently on different parts): each part's solve reads and
+	// writes its own copies only, so the results are the same bits on any number of threads.  The reports merged: sweeps and history those of the part that took the most sweeps (the
 	// step's longest solve), residual the largest, converged if every part did, updates and the other counts summed,
 	// Report::parts the number of parts.
 	Report solveByParts(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings, const ProblemSolver& solvePart);

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <stdexcept>
 #ifdef _OPENMP
@@ -781,12 +782,24 @@ void MoreauJeanSolver::action()
 		else {
 			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
 			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
-			// one part of the step's problem (or all of it): Newton's reports of the parts it took over summed into rep
+			// One part of the step's problem, or all of it, which keeps the engine's Newton solver and the factorisation it
+			// carries from step to step; a part of several gets a Newton solver of its own, so that its result does not
+			// depend on the other parts or on the threads solving them (parts may be solved side by side: counters under
+			// a lock, in sums and maxima, whose order does not matter).
+			std::mutex merging;
 			auto solvePart = [&](std::vector<BodyDofs>& partDofs, std::vector<Point>& partPoints, const bcm::solver::Settings& partSet) {
 				const bool handOver = newtonAfter > 0 && newtonAfter < partSet.maxSweeps && largestCluster(partPoints, partDofs) <= newtonMaxBodies;
 				if (!handOver) return bcm::solver::solve(partDofs, partPoints, partSet);
-				bcm::solver::Report       newtonPart;
-				const bcm::solver::Report nlgs = nlgsThenNewton(partDofs, partPoints, partSet, newtonAfter, ns, newton, newtonPart, newtonSteps, newtonSolvedSteps, newtonTime);
+				std::shared_ptr<bcm::solver::ProximalNewton> own;
+				bcm::solver::Report                          newtonPart;
+				long                                         handed = 0, solved = 0;
+				Real                                         seconds = 0;
+				const bool                                   whole   = &partPoints == &points;
+				const bcm::solver::Report nlgs = nlgsThenNewton(partDofs, partPoints, partSet, newtonAfter, ns, whole ? newton : own, newtonPart, handed, solved, seconds);
+				const std::lock_guard<std::mutex> lock(merging);
+				newtonSteps += handed;
+				newtonSolvedSteps += solved;
+				newtonTime += seconds;
 				rep.sweeps += newtonPart.sweeps;
 				rep.outer += newtonPart.outer;
 				rep.updates += newtonPart.updates;
@@ -796,6 +809,7 @@ void MoreauJeanSolver::action()
 				rep.converged = rep.converged && newtonPart.converged;
 				return nlgs;
 			};
+			if (domains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side
 			fallback = independentParts ? bcm::solver::solveByParts(dofs, points, set, solvePart) : solvePart(dofs, points, set);
 			if (!dumpFile.empty() && fallback.sweeps > dumpSweepsAbove) bcm::solver::writeProblem(dumpFile + "." + std::to_string(scene->iter), before);
 		}

@@ -150,3 +150,18 @@ TEST(IndependentParts, OnePartOrSlabsAreSolvedAsOneProblem)
 	s.domains    = 2;
 	EXPECT_EQ(solveByParts(two.bodies, two.points, s, solve).parts, 1);
 }
+
+TEST(IndependentParts, PartsSolvedSideBySideGiveTheSameBitsAsOneAfterTheOther)
+{
+	Chains   one = chains({ 3, 9, 5, 12, 2 }), two = chains({ 3, 9, 5, 12, 2 });
+	Settings s   = tight();
+	const Report a = solveByParts(one.bodies, one.points, s, solve);
+	s.threads      = 2;
+	const Report b = solveByParts(two.bodies, two.points, s, solve);
+	EXPECT_EQ(a.parts, 5);
+	EXPECT_EQ(b.parts, 5);
+	EXPECT_EQ(a.sweeps, b.sweeps);
+	EXPECT_EQ(a.updates, b.updates);
+	for (size_t k = 0; k < one.points.size(); ++k) EXPECT_EQ(one.points[k].r, two.points[k].r) << "point " << k;
+	for (size_t i = 0; i < one.bodies.size(); ++i) EXPECT_EQ(one.bodies[i].v, two.bodies[i].v) << "body " << i;
+}

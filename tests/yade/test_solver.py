@@ -1123,3 +1123,9 @@ class IndependentParts(unittest.TestCase):
         together, parts = self.run_scene(True, independentParts=False)
         self.assertEqual(parts, 1)
         self.assertNotEqual(alone, together)
+
+    def test_parts_solved_side_by_side_move_as_one_after_the_other(self):
+        one, _ = self.run_scene(True, threads=1)
+        two, parts = self.run_scene(True, threads=2)
+        self.assertEqual(parts, 2)
+        self.assertEqual(one, two)  # to the bit
