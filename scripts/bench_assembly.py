@@ -1,6 +1,7 @@
 """Assemblies: N particles side by side in one scene, each an impact on the plane (100 cells, 6 m/s, seeds 0..N-1 unless
 told otherwise), run for a fixed number of steps with the impact's default numerics, each configuration after the
-other in one process; and each particle alone, for the sum their separate runs cost.  Prints one line per run and a
+other in one process; and each particle alone where it lies in the row (the same coordinates, so that with independent
+parts it moves exactly as in the assembly), for the sum their separate runs cost.  Prints one line per run and a
 table: wall time, sweeps per step (the step's longest solve), point updates, unconverged steps, failed interfaces,
 and the ratio of the assembly's wall time to its particles' separate runs.
 
@@ -34,8 +35,9 @@ if args.steps < 1 or min(args.particles) < 1 or args.spacing <= 1:
     parser.error("--steps and --particles must be >= 1, --spacing > 1 (particles that do not overlap)")
 
 
-def run(seeds, overrides):
-    """The particles of these seeds side by side, run for args.steps steps: the solver's counters and the wall time."""
+def run(seeds, overrides, first_slot=0):
+    """The particles of these seeds side by side (the first in slot first_slot of the row), run for args.steps steps:
+    the solver's counters and the wall time."""
     O.reset()
     base = ImpactSettings(velocity=args.velocity, cells=args.cells, **overrides).checked()
     material = bcm.BondedCellMat(density=base.density, Cn=base.Cn, Ct=base.Ct, Gfn=base.Gfn, Gft=base.Gft, mu=base.mu,
@@ -43,7 +45,7 @@ def run(seeds, overrides):
     for k, seed in enumerate(seeds):
         s = ImpactSettings(velocity=args.velocity, cells=args.cells, seed=seed).checked()
         p = bcm.build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=seed, material=material,
-                               orientation=landing_orientation(s), center=(args.spacing * s.diameter * k, 0, 0))
+                               orientation=landing_orientation(s), center=(args.spacing * s.diameter * (first_slot + k), 0, 0))
         scene.place_above_plane(p, gap=0.0, velocity=(0, 0, -s.velocity))
     scene.add_plane(0.0, material=bcm.BondedCellMat(mu=base.mu_plane, en=base.en, et=base.et))
     O.engines = engines_for(base)
@@ -55,8 +57,10 @@ def run(seeds, overrides):
         O.step()
         largest = max(largest, solver.nParts)
     wall = time.perf_counter() - t0
+    nlgs_updates = solver.totalUpdates - solver.newtonUpdates
     return {"wall": wall, "sweeps": solver.totalSweeps, "updates": solver.totalUpdates, "unconverged": solver.unconvergedSteps,
-            "failed": solver.nFailed, "parts": largest}
+            "failed": solver.nFailed, "parts": largest, "solver": solver.solveTime,
+            "ns": 1e9 * (solver.solveTime - solver.newtonTime) / nlgs_updates if nlgs_updates else 0.0}
 
 
 rows = []
@@ -65,19 +69,20 @@ for n in args.particles:
     seeds = list(range(n))
     for name in args.configs:
         overrides = CONFIGS[name][0]
-        for seed in seeds:  # each particle alone, once per configuration
+        for seed in seeds:  # each particle alone where it lies in the row (the same coordinates), once per configuration
             if (name, seed) not in alone:
-                alone[(name, seed)] = run([seed], overrides)
+                alone[(name, seed)] = run([seed], overrides, first_slot=seed)
                 r = alone[(name, seed)]
-                print("alone  %-6s seed %d: %.2f s, %d sweeps, %d unconverged, %d failed" % (name, seed, r["wall"], r["sweeps"], r["unconverged"], r["failed"]), flush=True)
+                print("alone  %-6s seed %d: %.2f s (solver %.2f s, %.0f ns per NLGS update), %d sweeps, %d unconverged, %d failed"
+                      % (name, seed, r["wall"], r["solver"], r["ns"], r["sweeps"], r["unconverged"], r["failed"]), flush=True)
         r = alone[(name, 0)] if n == 1 else run(seeds, overrides)
         separate = sum(alone[(name, seed)]["wall"] for seed in seeds)
         rows.append((n, name, r, separate))
-        print("N = %d  %-6s: %.2f s (separate runs %.2f s), %d sweeps, %d updates, %d unconverged, %d failed, up to %d parts"
-              % (n, name, r["wall"], separate, r["sweeps"], r["updates"], r["unconverged"], r["failed"], r["parts"]), flush=True)
+        print("N = %d  %-6s: %.2f s (separate runs %.2f s; solver %.2f s, %.0f ns per NLGS update), %d sweeps, %d updates, %d unconverged, %d failed, up to %d parts"
+              % (n, name, r["wall"], separate, r["solver"], r["ns"], r["sweeps"], r["updates"], r["unconverged"], r["failed"], r["parts"]), flush=True)
 
-print("\n| particles | configuration | wall | / separate runs | sweeps per step | point updates | unconverged | failed | parts |")
-print("|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+print("\n| particles | configuration | wall | / separate runs | solver | ns per NLGS update | sweeps per step | point updates | unconverged | failed | parts |")
+print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for n, name, r, separate in rows:
-    print("| %d | %s | %.2f s | %.2f | %.1f | %.3g | %d | %d | %d |" % (n, name, r["wall"], r["wall"] / separate, r["sweeps"] / args.steps,
-                                                                  r["updates"], r["unconverged"], r["failed"], r["parts"]))
+    print("| %d | %s | %.2f s | %.2f | %.2f s | %.0f | %.1f | %.3g | %d | %d | %d |"
+          % (n, name, r["wall"], r["wall"] / separate, r["solver"], r["ns"], r["sweeps"] / args.steps, r["updates"], r["unconverged"], r["failed"], r["parts"]))

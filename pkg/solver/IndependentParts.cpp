@@ -7,6 +7,26 @@
 namespace bcm {
 namespace solver {
 
+	namespace {
+		// what a part's solve reads of a body and of a point (a cohesive point's factorised block and a contact's
+		// inverse follow from W; their lazily made eigen-decompositions do not change a result)
+		bool sameBody(const BodyDofs& x, const BodyDofs& y)
+		{
+			return x.v == y.v && x.w == y.w && x.invMass == y.invMass && x.invInertia == y.invInertia && x.fixed == y.fixed;
+		}
+		bool samePoint(const Point& x, const Point& y)
+		{
+			return x.a == y.a && x.b == y.b && x.law == y.law && x.ra == y.ra && x.rb == y.rb && x.frame == y.frame && x.W == y.W && x.shift == y.shift
+			       && x.r == y.r && x.uRef == y.uRef && x.mu == y.mu && x.tensionCap == y.tensionCap && x.shearCap == y.shearCap
+			       && x.hints.schur == y.hints.schur && x.hints.tangential == y.hints.tangential && x.hints.tensionBound == y.hints.tensionBound;
+		}
+		bool sameProblem(const SolvedParts::Entry& e, const std::vector<BodyDofs>& bodies, const std::vector<Point>& points, const std::vector<size_t>& order)
+		{
+			return e.bodiesIn.size() == bodies.size() && e.pointsIn.size() == points.size() && e.order == order
+			       && std::equal(bodies.begin(), bodies.end(), e.bodiesIn.begin(), sameBody) && std::equal(points.begin(), points.end(), e.pointsIn.begin(), samePoint);
+		}
+	}
+
 	std::vector<Part> independentParts(const std::vector<Point>& points, const std::vector<BodyDofs>& bodies)
 	{
 		DisjointSets sets(bodies.size());
@@ -33,7 +53,7 @@ namespace solver {
 		return parts;
 	}
 
-	Report solveByParts(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings, const ProblemSolver& solvePart)
+	Report solveByParts(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings, const ProblemSolver& solvePart, SolvedParts* kept)
 	{
 		if (settings.domains > 1 || points.empty()) return solvePart(bodies, points, settings);
 		const std::vector<Part> parts = independentParts(points, bodies);
@@ -70,12 +90,32 @@ namespace solver {
 		std::vector<size_t> bySize(n);
 		std::iota(bySize.begin(), bySize.end(), 0);
 		std::stable_sort(bySize.begin(), bySize.end(), [&](size_t x, size_t y) { return parts[x].points.size() > parts[y].points.size(); });
-		std::vector<Report>             reports(n);
+		std::vector<Report> reports(n);
+		std::vector<char>   reused(n, 0);
+		size_t              firstNew = 0;
+		if (kept) {
+			for (size_t j = 0; j < n; ++j)
+				for (const SolvedParts::Entry& e : kept->entries)
+					if (sameProblem(e, partBodies[j], partPoints[j], partSettings[j].baseOrder)) {
+						partBodies[j]  = e.bodiesOut;
+						partPoints[j]  = e.pointsOut;
+						reports[j]     = e.report;
+						reports[j].sweeps = 0;
+						reports[j].updates = 0;
+						reused[j]      = 1;
+						++kept->reused;
+						break;
+					}
+			firstNew = kept->entries.size();
+			for (size_t j = 0; j < n; ++j)
+				if (!reused[j]) kept->entries.push_back({ partBodies[j], {}, partPoints[j], {}, partSettings[j].baseOrder, {} });
+		}
 		std::vector<std::exception_ptr> failures(n);
 		const int                       threads = int(std::min<size_t>(size_t(std::max(1, settings.threads)), n));
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
 		for (long q = 0; q < long(n); ++q) {
 			const size_t j = bySize[size_t(q)];
+			if (reused[j]) continue;
 			try {
 				reports[j] = solvePart(partBodies[j], partPoints[j], partSettings[j]);
 			} catch (...) {
@@ -84,6 +124,14 @@ namespace solver {
 		}
 		for (const auto& failure : failures)
 			if (failure) std::rethrow_exception(failure);
+		if (kept)
+			for (size_t j = 0, e = firstNew; j < n; ++j)
+				if (!reused[j]) {
+					SolvedParts::Entry& entry = kept->entries[e++];
+					entry.bodiesOut           = partBodies[j];
+					entry.pointsOut           = partPoints[j];
+					entry.report              = reports[j];
+				}
 		Report merged;
 		merged.parts  = int(n);
 		merged.sweeps = -1;

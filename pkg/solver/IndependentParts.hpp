@@ -33,8 +33,25 @@ namespace solver {
 	// largest first; solvePart must then be safe to call concurrently on different parts): each part's solve reads and
 	// writes its own copies only, so the results are the same bits on any number of threads.  The reports merged: sweeps and history those of the part that took the most sweeps (the
 	// step's longest solve), residual the largest, converged if every part did, updates and the other counts summed,
-	// Report::parts the number of parts.
-	Report solveByParts(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings, const ProblemSolver& solvePart);
+	// Report::parts the number of parts; a part reused from `kept` counts no sweeps and no updates.  With `kept`, the
+	// parts solved are added to it.
+	// The parts solveByParts solved, kept so that a part posed again unchanged is not solved again: the caller solves a
+	// step once more when a rigid fragment's check refuses it (MoreauJeanSolver.rigidIntact), and there every other part
+	// (another particle, another fragment) is the same problem as before.  A part is reused when its bodies, points and
+	// sweep order are equal, field by field, to a kept part's: its solution then is the kept one, to the bit.
+	struct SolvedParts {
+		struct Entry {
+			std::vector<BodyDofs> bodiesIn, bodiesOut;
+			std::vector<Point>    pointsIn, pointsOut;
+			std::vector<size_t>   order;
+			Report                report;
+		};
+		std::vector<Entry> entries;
+		long               reused = 0; // parts taken from entries instead of solved
+	};
+
+	Report solveByParts(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings, const ProblemSolver& solvePart,
+	                    SolvedParts* kept = nullptr);
 
 } // namespace solver
 } // namespace bcm

@@ -531,6 +531,7 @@ void MoreauJeanSolver::action()
 	std::vector<Crack>          cracks; // and their failed ones
 	sweeps = 0;
 	bool hasContactPoint = false; // a cohesionless point in the problem solved (its last pose, after refused checks)
+	bcm::solver::SolvedParts solvedParts; // a step solved again after a refused check reuses the parts it left unchanged
 	for (;;) { // once, or again without the rigid fragments a check refused
 		dofs = freeDofs;
 		E    = freeEnergy;
@@ -782,10 +783,10 @@ void MoreauJeanSolver::action()
 		else {
 			bcm::solver::Problem before; // dumpFile: the problem as posed, kept until the solve says whether it was hard
 			if (!dumpFile.empty()) before = { dofs, points, set, long(scene->iter) };
-			// One part of the step's problem, or all of it, which keeps the engine's Newton solver and the factorisation it
-			// carries from step to step; a part of several gets a Newton solver of its own, so that its result does not
-			// depend on the other parts or on the threads solving them (parts may be solved side by side: counters under
-			// a lock, in sums and maxima, whose order does not matter).
+			// One part of the step's problem, or all of it.  A hand-over to Newton gets a Newton solver of its own (none of
+			// an earlier step's factorisations as a preconditioner), so that a part's result depends neither on the other
+			// parts nor on the threads solving them, nor on what was handed over before (parts may be solved side by side:
+			// counters under a lock, in sums and maxima, whose order does not matter).
 			std::mutex merging;
 			auto solvePart = [&](std::vector<BodyDofs>& partDofs, std::vector<Point>& partPoints, const bcm::solver::Settings& partSet) {
 				const bool handOver = newtonAfter > 0 && newtonAfter < partSet.maxSweeps && largestCluster(partPoints, partDofs) <= newtonMaxBodies;
@@ -794,8 +795,7 @@ void MoreauJeanSolver::action()
 				bcm::solver::Report                          newtonPart;
 				long                                         handed = 0, solved = 0;
 				Real                                         seconds = 0;
-				const bool                                   whole   = &partPoints == &points;
-				const bcm::solver::Report nlgs = nlgsThenNewton(partDofs, partPoints, partSet, newtonAfter, ns, whole ? newton : own, newtonPart, handed, solved, seconds);
+				const bcm::solver::Report nlgs = nlgsThenNewton(partDofs, partPoints, partSet, newtonAfter, ns, own, newtonPart, handed, solved, seconds);
 				const std::lock_guard<std::mutex> lock(merging);
 				newtonSteps += handed;
 				newtonSolvedSteps += solved;
@@ -810,7 +810,9 @@ void MoreauJeanSolver::action()
 				return nlgs;
 			};
 			if (domains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side
-			fallback = independentParts ? bcm::solver::solveByParts(dofs, points, set, solvePart) : solvePart(dofs, points, set);
+			// the parts are kept where a check may refuse the step (and solve it again), or for that second solve
+			const bool mayRetry = std::any_of(rigid.begin(), rigid.end(), [](const RigidFragment& f) { return f.checked; }) || !solvedParts.entries.empty();
+			fallback = independentParts ? bcm::solver::solveByParts(dofs, points, set, solvePart, mayRetry ? &solvedParts : nullptr) : solvePart(dofs, points, set);
 			if (!dumpFile.empty() && fallback.sweeps > dumpSweepsAbove) bcm::solver::writeProblem(dumpFile + "." + std::to_string(scene->iter), before);
 		}
 		solveTime += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -850,6 +852,7 @@ void MoreauJeanSolver::action()
 	}
 	for (const RigidFragment& f : rigid)
 		if (f.checked) refusedFragments.erase(f.ids);
+	partsReused += solvedParts.reused;
 	if (!converged) ++unconvergedSteps;
 
 	// ---------------------------------------------------------------- laws' state, energy split

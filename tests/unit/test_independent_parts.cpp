@@ -165,3 +165,26 @@ TEST(IndependentParts, PartsSolvedSideBySideGiveTheSameBitsAsOneAfterTheOther)
 	for (size_t k = 0; k < one.points.size(); ++k) EXPECT_EQ(one.points[k].r, two.points[k].r) << "point " << k;
 	for (size_t i = 0; i < one.bodies.size(); ++i) EXPECT_EQ(one.bodies[i].v, two.bodies[i].v) << "body " << i;
 }
+
+TEST(IndependentParts, APartPosedAgainUnchangedKeepsItsSolutionAndTheOthersAreSolvedAgain)
+{
+	SolvedParts kept;
+	Chains      first = chains({ 4, 7 });
+	const Report a    = solveByParts(first.bodies, first.points, tight(), solve, &kept);
+	EXPECT_EQ(kept.entries.size(), 2u);
+	EXPECT_EQ(kept.reused, 0);
+	// the same problem again, but the second chain pushed harder: the first chain is reused, the second solved again
+	Chains again = chains({ 4, 7 });
+	for (size_t i = 5; i < again.bodies.size(); ++i) again.bodies[i].v = Vec3(0, 0, -3);
+	Chains       fresh = again;
+	const Report b     = solveByParts(again.bodies, again.points, tight(), solve, &kept);
+	const Report c     = solveByParts(fresh.bodies, fresh.points, tight(), solve);
+	EXPECT_EQ(kept.reused, 1);
+	EXPECT_EQ(kept.entries.size(), 3u);
+	for (size_t k = 0; k < again.points.size(); ++k) EXPECT_EQ(again.points[k].r, fresh.points[k].r) << "point " << k;
+	for (size_t i = 0; i < again.bodies.size(); ++i) EXPECT_EQ(again.bodies[i].v, fresh.bodies[i].v) << "body " << i;
+	EXPECT_NEAR(again.points[again.pointsOf[1][0]].r[0], 21, 1e-9); // the base carries 7 masses at 3
+	// the reused part did no work: only the second chain's updates are counted
+	EXPECT_LT(b.updates, c.updates);
+	EXPECT_EQ(a.parts, 2);
+}
