@@ -443,6 +443,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "rigid_cells": solver.rigidCells,
         "rigid_checks": solver.rigidChecks,
         "rigid_refused": solver.rigidRefused,
+        "parts_reused": solver.partsReused,
         "max_penetration": solver.maxPenetration,
         "energy_closure_error": budget["closure_error"],
         "end_criterion": end,
