@@ -13,7 +13,7 @@ import time
 
 import bcm
 from bcm import scene
-from bcm.impact import GRAVITY, ImpactSettings, engines_for, landing_orientation
+from bcm.impact import ImpactSettings, engines_for, landing_orientation, materials_for
 from yade import O
 
 CONFIGS = {
@@ -40,14 +40,13 @@ def run(seeds, overrides, first_slot=0):
     the solver's counters and the wall time."""
     O.reset()
     base = ImpactSettings(velocity=args.velocity, cells=args.cells, **overrides).checked()
-    material = bcm.BondedCellMat(density=base.density, Cn=base.Cn, Ct=base.Ct, Gfn=base.Gfn, Gft=base.Gft, mu=base.mu,
-                                 en=base.en, et=base.et, law=base.law, failure=base.failure)
+    material, plane_material = materials_for(base)
     for k, seed in enumerate(seeds):
         s = ImpactSettings(velocity=args.velocity, cells=args.cells, seed=seed).checked()
         p = bcm.build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=seed, material=material,
                                orientation=landing_orientation(s), center=(args.spacing * s.diameter * (first_slot + k), 0, 0))
         scene.place_above_plane(p, gap=0.0, velocity=(0, 0, -s.velocity))
-    scene.add_plane(0.0, material=bcm.BondedCellMat(mu=base.mu_plane, en=base.en, et=base.et))
+    scene.add_plane(0.0, material=plane_material)
     O.engines = engines_for(base)
     O.dt = base.dt
     solver = O.engines[-1]

@@ -5,6 +5,19 @@
 namespace bcm {
 namespace solver {
 
+	void addCounts(Report& into, const Report& part)
+	{
+		into.converged = into.converged && part.converged;
+		into.residual  = std::max(into.residual, part.residual);
+		into.updates += part.updates;
+		into.outer += part.outer;
+		into.factorizations += part.factorizations;
+		into.linearIterations += part.linearIterations;
+		into.joiningPoints += part.joiningPoints;
+		into.andersonRestarts += part.andersonRestarts;
+		into.pairedPoints += part.pairedPoints;
+	}
+
 	bool computeDelassus(const std::vector<BodyDofs>& bodies, Point& p)
 	{
 		const BodyDofs &A = bodies[p.a], &B = bodies[p.b];

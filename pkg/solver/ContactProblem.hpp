@@ -64,6 +64,11 @@ namespace solver {
 		std::vector<double> lawHistory; // ... and the laws' residual where it was tested (VelocityOrResidual; -1 elsewhere)
 	};
 
+	// Adds a part's report to a step's: converged if both are, the larger residual, the counts summed (updates, outer
+	// iterations, factorizations, linear iterations, joining and paired points, Anderson's restarts); sweeps and
+	// histories are left to the caller (a step's longest part's, or the sum of Newton's iterations).
+	void addCounts(Report& into, const Report& part);
+
 	// Relative velocity of b with respect to a at the point, in the point's frame.  Inline, as applyImpulse: with the
 	// local solve they are the whole of a point update, the sweeps' hot spot.
 	inline Vec3 localVelocity(const std::vector<BodyDofs>& bodies, const Point& p)

@@ -146,16 +146,8 @@ namespace solver {
 				p.a         = a;
 				p.b         = b;
 			}
-			Report& r        = reports[j];
-			merged.converged = merged.converged && r.converged;
-			merged.residual  = std::max(merged.residual, r.residual);
-			merged.updates += r.updates;
-			merged.outer += r.outer;
-			merged.factorizations += r.factorizations;
-			merged.linearIterations += r.linearIterations;
-			merged.joiningPoints += r.joiningPoints;
-			merged.andersonRestarts += r.andersonRestarts;
-			merged.pairedPoints += r.pairedPoints;
+			Report& r = reports[j];
+			addCounts(merged, r);
 			if (r.sweeps > merged.sweeps) {
 				merged.sweeps     = r.sweeps;
 				merged.history    = std::move(r.history);

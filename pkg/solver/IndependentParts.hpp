@@ -25,16 +25,6 @@ namespace solver {
 	// Solves one problem: the bodies' velocities in (free), out (solved); the points' impulses in (warm start), out.
 	using ProblemSolver = std::function<Report(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings)>;
 
-	// Solves the problem part by part with `solvePart`, each part as a problem of its own: its bodies and points copied
-	// out in their stored order (its points' body indices into its own bodies), the settings' base order restricted to
-	// it, then its bodies' velocities and its points copied back: the part's problem exactly as it would be posed alone.
-	// A problem of one part is given to solvePart as it is.  Settings with domains (> 1) are not split: their slabs are
-	// the whole problem's.  With settings.threads > 1 the parts are solved side by side on that many threads (the
-	// largest first; solvePart must then be safe to call concurrently on different parts): each part's solve reads and
-	// writes its own copies only, so the results are the same bits on any number of threads.  The reports merged: sweeps and history those of the part that took the most sweeps (the
-	// step's longest solve), residual the largest, converged if every part did, updates and the other counts summed,
-	// Report::parts the number of parts; a part reused from `kept` counts no sweeps and no updates.  With `kept`, the
-	// parts solved are added to it.
 	// The parts solveByParts solved, kept so that a part posed again unchanged is not solved again: the caller solves a
 	// step once more when a rigid fragment's check refuses it (MoreauJeanSolver.rigidIntact), and there every other part
 	// (another particle, another fragment) is the same problem as before.  A part is reused when its bodies, points and
@@ -50,6 +40,16 @@ namespace solver {
 		long               reused = 0; // parts taken from entries instead of solved
 	};
 
+	// Solves the problem part by part with `solvePart`, each part as a problem of its own: its bodies and points copied
+	// out in their stored order (its points' body indices into its own bodies), the settings' base order restricted to
+	// it, then its bodies' velocities and its points copied back: the part's problem exactly as it would be posed alone.
+	// A problem of one part is given to solvePart as it is.  Settings with domains (> 1) are not split: their slabs are
+	// the whole problem's.  With settings.threads > 1 the parts are solved side by side on that many threads (the
+	// largest first; solvePart must then be safe to call concurrently on different parts): each part's solve reads and
+	// writes its own copies only, so the results are the same bits on any number of threads.  The reports merged: sweeps
+	// and history those of the part that took the most sweeps (the step's longest solve), the rest by addCounts,
+	// Report::parts the number of parts; a part reused from `kept` counts no sweeps and no updates.  With `kept`, the
+	// parts solved are added to it.
 	Report solveByParts(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const Settings& settings, const ProblemSolver& solvePart,
 	                    SolvedParts* kept = nullptr);
 

@@ -801,12 +801,7 @@ void MoreauJeanSolver::action()
 				newtonSolvedSteps += solved;
 				newtonTime += seconds;
 				rep.sweeps += newtonPart.sweeps;
-				rep.outer += newtonPart.outer;
-				rep.updates += newtonPart.updates;
-				rep.factorizations += newtonPart.factorizations;
-				rep.linearIterations += newtonPart.linearIterations;
-				rep.residual  = std::max(rep.residual, newtonPart.residual);
-				rep.converged = rep.converged && newtonPart.converged;
+				bcm::solver::addCounts(rep, newtonPart);
 				return nlgs;
 			};
 			if (domains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side

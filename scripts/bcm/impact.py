@@ -253,6 +253,14 @@ class _Progress:
             self.last = now
 
 
+def materials_for(settings):
+    """The cells' and the plane's materials of an impact with these (checked) ImpactSettings."""
+    s = settings
+    return (BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et, law=s.law,
+                          failure=s.failure),
+            BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
+
+
 def engines_for(settings):
     """The engine list of an impact with these (checked) ImpactSettings: the solver's knobs, the contact points, the
     flight steps; what run() puts in O.engines, for scripts that build their own scene (several particles, say)."""
@@ -278,12 +286,11 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     s = (settings or ImpactSettings()).checked()
     wall0 = time.perf_counter()
     O.reset()
-    material = BondedCellMat(density=s.density, Cn=s.Cn, Ct=s.Ct, Gfn=s.Gfn, Gft=s.Gft, mu=s.mu, en=s.en, et=s.et, law=s.law,
-                             failure=s.failure)
+    material, plane_material = materials_for(s)
     particle = build_particle(n_cells=s.cells, diameter=s.diameter, shape=s.shape, seed=s.seed, material=material,
                               orientation=landing_orientation(s))
     scene.place_above_plane(particle, gap=0.0, velocity=(0, 0, -s.velocity))
-    scene.add_plane(0.0, material=BondedCellMat(mu=s.mu_plane, en=s.en, et=s.et))
+    scene.add_plane(0.0, material=plane_material)
     O.engines = engines_for(s)
     O.dt = s.dt
     O.trackEnergy = True

@@ -3,6 +3,7 @@
 #include "geometry/MassProperties.hpp"
 #include "law/InterfaceLaw.hpp"
 #include "solver/Nlgs.hpp"
+#include "SolverFixtures.hpp"
 #include <gtest/gtest.h>
 #include <limits>
 #include <random>
@@ -163,20 +164,10 @@ std::vector<bcm::solver::Point> chain(std::vector<bcm::solver::BodyDofs>& bodies
 		bodies[i].invMass = i == 0 ? Vec3::Zero() : Vec3::Ones();
 		bodies[i].v       = i == 0 ? Vec3::Zero() : Vec3(0, 0, -1);
 	}
-	std::vector<Point> pts(n);
+	std::vector<Point> pts;
 	for (int k = 0; k < n; ++k) {
-		Point& p = pts[k];
-		p.a      = k;
-		p.b      = k + 1;
-		p.ra = p.rb = Vec3::Zero();
-		p.frame << 0, 1, 0, 0, 0, 1, 1, 0, 0; // columns: normal z, tangents x, y
-		p.shift.setZero();
-		p.r.setZero();
-		p.law        = Law::Cohesive;
-		p.tensionCap = p.shearCap = 100;
-		p.mu                      = 0;
-		p.uRef                    = Vec3(0, 0, -1);
-		computeDelassus(bodies, p);
+		pts.push_back(fixtures::verticalLink(k, k + 1));
+		computeDelassus(bodies, pts.back());
 	}
 	return pts;
 }

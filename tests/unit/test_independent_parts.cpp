@@ -1,4 +1,5 @@
 #include "solver/IndependentParts.hpp"
+#include "SolverFixtures.hpp"
 #include <algorithm>
 #include <gtest/gtest.h>
 
@@ -12,33 +13,12 @@ struct Chains {
 	std::vector<Point>    points;
 	std::vector<std::vector<size_t>> pointsOf; // each chain's points, bottom up
 };
-Point link(int a, int b)
-{
-	Point p;
-	p.a  = a;
-	p.b  = b;
-	p.ra = p.rb = Vec3::Zero();
-	p.frame << 0, 1, 0, 0, 0, 1, 1, 0, 0; // columns: normal z, tangents x, y
-	p.shift.setZero();
-	p.r.setZero();
-	p.law        = Law::Cohesive;
-	p.tensionCap = p.shearCap = 100;
-	p.mu                      = 0;
-	p.uRef                    = Vec3(0, 0, -1);
-	return p;
-}
 // The chains' points stored interleaved (the first link of each chain, then the second ones, ...), so that a part's
 // points are not contiguous.
 Chains chains(const std::vector<int>& lengths)
 {
 	Chains c;
-	BodyDofs base;
-	base.v.setZero();
-	base.w.setZero();
-	base.invMass.setZero();
-	base.invInertia.setZero();
-	base.fixed = true;
-	c.bodies.push_back(base);
+	c.bodies.push_back(fixtures::ground());
 	std::vector<int> first;
 	for (int n : lengths) {
 		first.push_back(int(c.bodies.size()));
@@ -57,7 +37,7 @@ Chains chains(const std::vector<int>& lengths)
 		for (size_t j = 0; j < lengths.size(); ++j)
 			if (level < lengths[j]) {
 				c.pointsOf[j].push_back(c.points.size());
-				c.points.push_back(link(level == 0 ? 0 : first[j] + level - 1, first[j] + level));
+				c.points.push_back(fixtures::verticalLink(level == 0 ? 0 : first[j] + level - 1, first[j] + level));
 			}
 	for (Point& p : c.points) computeDelassus(c.bodies, p);
 	return c;
@@ -82,7 +62,7 @@ TEST(IndependentParts, PointsAreJoinedThroughMovingBodiesOnly)
 	EXPECT_EQ(parts[0].bodies, (std::vector<size_t> { 0, 1, 2, 3 }));
 	EXPECT_EQ(parts[1].bodies, (std::vector<size_t> { 0, 4, 5, 6, 7, 8 }));
 	// a point between the two chains' tops makes them one
-	c.points.push_back(link(3, 8));
+	c.points.push_back(fixtures::verticalLink(3, 8));
 	parts = independentParts(c.points, c.bodies);
 	ASSERT_EQ(parts.size(), 1u);
 	EXPECT_EQ(parts[0].points.size(), c.points.size());

@@ -4,6 +4,7 @@
 #include "solver/Nlgs.hpp"
 #include "solver/ProblemFile.hpp"
 #include "solver/ProximalNewton.hpp"
+#include "SolverFixtures.hpp"
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -29,16 +30,7 @@ BodyDofs cube(double side, const Vec3& v = Vec3::Zero())
 	return b;
 }
 
-BodyDofs ground()
-{
-	BodyDofs b;
-	b.v.setZero();
-	b.w.setZero();
-	b.invMass.setZero();
-	b.invInertia.setZero();
-	b.fixed = true;
-	return b;
-}
+using fixtures::ground;
 
 struct Scene {
 	std::vector<BodyDofs> bodies;
