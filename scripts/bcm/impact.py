@@ -88,7 +88,11 @@ class ImpactSettings:
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_guard (default True): before it ends quiet, the
     run also asks whether a fragment, moving on as a rigid body, would touch the plane or come closer to another
-    fragment within the next window (bcm.lookahead), and goes on until then if so. end_time [s]: run
+    fragment within the next window (bcm.lookahead), and goes on until then if so. flight_end (default True): the
+    impact is also over once nothing has touched anything for 20 steps (no contact point within reach, no interface
+    failed: the particle or all its fragments in free flight) and the look-ahead finds no contact within the next window
+    (whatever end_guard says): their motions then change only through gravity and the slow drift of a self-stressed
+    fragment's interfaces (end_criterion 'flight'; False: only the quiet window ends a run). end_time [s]: run
     exactly that long after contact instead (for comparing runs at one instant). landing: 'random'
     (uniform orientation from the seed), or 'vertex', 'edge', 'face' (an icosahedron's vertex, edge or
     face down: the hard cases, reproducible).
@@ -143,6 +147,7 @@ class ImpactSettings:
     quiet: float = 1e-3
     window: float = None
     end_guard: bool = True
+    flight_end: bool = True
     max_time: float = None
     end_time: float = None
     shape: str = "icosahedron"
@@ -189,6 +194,7 @@ class ImpactSettings:
         c.independent_parts = checks.boolean("independent_parts", c.independent_parts)
         c.rigid_wake_restarts = checks.boolean("rigid_wake_restarts", c.rigid_wake_restarts)
         c.end_guard = checks.boolean("end_guard", c.end_guard)
+        c.flight_end = checks.boolean("flight_end", c.flight_end)
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
         c.flight_sweeps = checks.integer("flight_sweeps", c.flight_sweeps, 0)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
@@ -327,6 +333,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         t_end = max(window, math.ceil(s.max_time / s.dt) * s.dt)
     guard_margin = 1e-2 * s.diameter  # what the look-ahead resolves: 10 µm at the default size
     hold_until, guard_holds = 0.0, 0  # end_guard: no quiet end before hold_until
+    flying = 0  # steps in a row in which nothing touched and nothing failed (MoreauJeanSolver.touching false)
     ring = collections.deque([(0.0, 0.0, 0.0)])  # (time, exchanged, failed area) after each step of the last window
     history = {"t": [], "failed": []}
     say = _Progress(progress)
@@ -348,15 +355,20 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
             vtk.write()
         if history_every and (steps % history_every == 0 or steps == 1):
             _record(history, t, solver.nFailed)
-        if s.end_time is None and ring[0][0] > 0 and t >= hold_until:  # a state a window ago, after the first step
+        flying = flying + 1 if not solver.touching else 0
+        if s.end_time is None and t >= hold_until:
             then, now = ring[0], ring[-1]
-            if now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus:
+            # quiet: over a whole window (a state a window ago, after the first step) no failure and little exchanged
+            quiet = ring[0][0] > 0 and now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus
+            # in flight: nothing touched anything for 20 steps; what may still come is what the look-ahead predicts
+            flight = s.flight_end and flying >= 20
+            if quiet or flight:
                 ahead = None
-                if s.end_guard:
+                if s.end_guard or flight:
                     fragments.update()
-                    ahead = lookahead.scene_contact_ahead(fragments, window, guard_margin, (0, 0, -GRAVITY))
+                    ahead = lookahead.scene_contact_ahead(fragments, window, guard_margin, (0, 0, -GRAVITY), supported=not flight)
                 if ahead is None:
-                    end = "quiet"
+                    end = "quiet" if quiet else "flight"
                     break
                 hold_until = t + max(ahead, s.dt)
                 guard_holds += 1
@@ -369,7 +381,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         _record(history, t, solver.nFailed)
     if s.end_time is not None:
         end = "fixed time"
-    elif end != "quiet":
+    elif end not in ("quiet", "flight"):
         sys.stderr.write("impact: WARNING: the impact was still going on at max_time = %g s (%d steps); W_k_plus is "
                          "measured then\n" % (s.max_time, steps))
     if solver.unconvergedSteps:

@@ -83,9 +83,11 @@ def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0,
     return earliest
 
 
-def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0):
+def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, supported=True):
     """contact_ahead for the YADE scene: `fragments` a fragments.Fragments, whose rigid-body summaries give the motions;
-    the cells' shapes, and the fragments touching the plane (a real contact with a body that is not a cell)."""
+    the cells' shapes, and the fragments touching the plane (a real contact with a body that is not a cell).  With
+    supported=False no fragment is left out of the plane test: a scene in flight, where a fragment that has just left
+    the plane may still have contact geometry with it (within the detection's alert distance) without resting on it."""
     from yade import O
 
     summaries = fragments.fragments()
@@ -98,7 +100,7 @@ def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), p
             cells.append({"centre": np.array(s.pos), "vertices": np.array([np.array(s.pos + s.ori * v) for v in O.bodies[i].shape.v])})
         pieces.append({"center": f.center, "velocity": f.velocity, "angular_velocity": f.angular_velocity, "cells": cells})
     touching = set()
-    for I in O.interactions:
+    for I in (O.interactions if supported else ()):
         if not I.isReal or not len(I.geom.points1):
             continue
         if (I.id1 in index) != (I.id2 in index):

@@ -243,6 +243,29 @@ class Outputs(unittest.TestCase):
         with self.assertRaises(TypeError):
             ImpactSettings(end_guard="yes").checked()
 
+    def test_a_particle_in_free_flight_has_ended_its_impact(self):
+        # 20 cells at 0.5 m/s bounce off intact: with the flight end (the default) the run stops 20 steps after the last
+        # step that touched anything (33 steps); with the quiet window alone (30 µs here) 161 steps, the same outcome
+        self.assertTrue(ImpactSettings().flight_end)
+        case = dict(cells=20, seed=0, velocity=0.5)
+        flight, windowed = run(ImpactSettings(**case), progress=None), run(ImpactSettings(flight_end=False, window=3e-5, **case), progress=None)
+        self.assertEqual(flight["end_criterion"], "flight")
+        self.assertEqual(windowed["end_criterion"], "quiet")
+        self.assertLess(flight["steps"], windowed["steps"] / 2)
+        self.assertEqual((flight["D_w"], flight["N_f"]), (windowed["D_w"], windowed["N_f"]))
+        self.assertAlmostEqual(flight["e_k2"], windowed["e_k2"], delta=0.01 * windowed["e_k2"])
+        self.assertLess(flight["energy_closure_error"], 1e-9)
+        with self.assertRaises(TypeError):
+            ImpactSettings(flight_end="yes").checked()
+
+    def test_a_flight_ends_only_once_no_contact_is_predicted(self):
+        # 20 cells at 1 m/s, seed 1: the particle leaves the plane tumbling and meets it again; the look-ahead sees that
+        # coming and the run goes on through it before it ends in flight
+        r = run(ImpactSettings(cells=20, seed=1, velocity=1.0), progress=None)
+        self.assertEqual(r["end_criterion"], "flight")
+        self.assertGreaterEqual(r["end_guard_holds"], 1)
+        self.assertLess(r["energy_closure_error"], 1e-9)
+
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
                              (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
