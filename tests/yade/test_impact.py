@@ -115,7 +115,8 @@ class Outputs(unittest.TestCase):
         self.assertIn("velocity_floor", str(ctx.exception))
 
     def test_a_particle_that_leaves_the_plane_flies_in_long_steps_to_the_same_outcome(self):
-        case = dict(cells=20, seed=0, velocity=0.5, window=3e-5, max_sweeps=1000)  # the regression set's rebound
+        # the regression set's rebound, flying through its quiet window (the end in flight would stop both runs at once)
+        case = dict(cells=20, seed=0, velocity=0.5, window=3e-5, max_sweeps=1000, flight_end=False)
         every = run(ImpactSettings(**case), progress=None)  # the default: every step dt
         self.assertEqual(every["flight_steps"], 1)
         self.assertEqual(len(O.engines), 4)  # no stepper
