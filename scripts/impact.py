@@ -112,8 +112,9 @@ add("--end-guard", action=argparse.BooleanOptionalAction, default=D.end_guard,
     help="before a quiet end, predict the fragments' rigid motions over the next window and go on while one would touch "
          "the plane or approach another fragment (default: %(default)s)")
 add("--flight-end", action=argparse.BooleanOptionalAction, default=D.flight_end,
-    help="also end once nothing has touched anything for 20 steps (the particle or its fragments in free flight) and the "
-         "fragments' predicted rigid motions touch nothing within the next window (default: %(default)s)")
+    help="also end once no fragment has touched another or the plane for 20 steps (the particle or its fragments in free "
+         "flight; cracks inside a fragment do not count) and their predicted rigid motions touch nothing within the next "
+         "window (default: %(default)s)")
 add("--max-time", type=float, help="stop at this time after contact at the latest [s] (default 20 D/v)")
 add("--end-time", type=float, help="instead: run exactly this long after contact [s] (to compare runs at one instant)")
 add("--shape", default=D.shape, choices=("icosahedron", "sphere"), help="particle shape (default %(default)s)")

@@ -531,6 +531,7 @@ void MoreauJeanSolver::action()
 	std::vector<Crack>          cracks; // and their failed ones
 	sweeps = 0;
 	bool hasContactPoint = false; // a cohesionless point in the problem solved (its last pose, after refused checks)
+	bool contactBetweenFragments = false; // ... of it between two fragments, or a fragment and a body that is no cell
 	bcm::solver::SolvedParts solvedParts; // a step solved again after a refused check reuses the parts it left unchanged
 	for (;;) { // once, or again without the rigid fragments a check refused
 		dofs = freeDofs;
@@ -717,6 +718,12 @@ void MoreauJeanSolver::action()
 
 		// a step longer than a collision may last (FlightTimeStepper) in which a contact can close: taken again as one
 		hasContactPoint = std::any_of(points.begin(), points.end(), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
+		// a contact of a fragment with something else (another fragment, the plane): a crack inside a fragment is not one
+		contactBetweenFragments = std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+			const bool contact = std::any_of(points.begin() + long(g.first), points.begin() + long(g.first + g.count), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
+			const int  fa = size_t(g.id1) < fragmentOf.size() ? fragmentOf[size_t(g.id1)] : -1, fb = size_t(g.id2) < fragmentOf.size() ? fragmentOf[size_t(g.id2)] : -1;
+			return contact && (fa < 0 || fb < 0 || fa != fb);
+		});
 		if (collisionStep > 0 && h > collisionStep && hasContactPoint) {
 			++shortenedSteps;
 			scene->dt = collisionStep;
@@ -995,6 +1002,7 @@ void MoreauJeanSolver::action()
 	}
 	if (scene->trackEnergy) addEnergies(E);
 	touching       = hasContactPoint || nFailedLastStep > 0;
+	fragmentsTouch = contactBetweenFragments || nFailedLastStep > 0;
 	if (collisionStep > 0 && h > collisionStep) ++longSteps;
 	if (nFailedLastStep > 0 || fragmentOf.size() != nb) updateFragments();
 	chooseRigidFragments();

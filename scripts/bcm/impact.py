@@ -89,8 +89,9 @@ class ImpactSettings:
     seconds on the plane); failing that, the run stops at max_time after contact. end_guard (default True): before it ends quiet, the
     run also asks whether a fragment, moving on as a rigid body, would touch the plane or come closer to another
     fragment within the next window (bcm.lookahead), and goes on until then if so. flight_end (default True): the
-    impact is also over once nothing has touched anything for 20 steps (no contact point within reach, no interface
-    failed: the particle or all its fragments in free flight) and the look-ahead finds no contact within the next window
+    impact is also over once no fragment has touched another or the plane for 20 steps (no contact point between them
+    within reach, no interface failed: the particle or all its fragments in free flight, cracks inside a fragment not
+    counted; MoreauJeanSolver.fragmentsTouch) and the look-ahead finds no contact within the next window
     (whatever end_guard says): their motions then change only through gravity and the slow drift of a self-stressed
     fragment's interfaces (end_criterion 'flight'; False: only the quiet window ends a run). end_time [s]: run
     exactly that long after contact instead (for comparing runs at one instant). landing: 'random'
@@ -333,7 +334,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         t_end = max(window, math.ceil(s.max_time / s.dt) * s.dt)
     guard_margin = 1e-2 * s.diameter  # what the look-ahead resolves: 10 µm at the default size
     hold_until, guard_holds = 0.0, 0  # end_guard: no quiet end before hold_until
-    flying = 0  # steps in a row in which nothing touched and nothing failed (MoreauJeanSolver.touching false)
+    flying = 0  # steps in a row in which no fragment touched another or the plane, nothing failed (MoreauJeanSolver.fragmentsTouch)
     ring = collections.deque([(0.0, 0.0, 0.0)])  # (time, exchanged, failed area) after each step of the last window
     history = {"t": [], "failed": []}
     say = _Progress(progress)
@@ -355,12 +356,13 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
             vtk.write()
         if history_every and (steps % history_every == 0 or steps == 1):
             _record(history, t, solver.nFailed)
-        flying = flying + 1 if not solver.touching else 0
+        flying = flying + 1 if not solver.fragmentsTouch else 0
         if s.end_time is None and t >= hold_until:
             then, now = ring[0], ring[-1]
             # quiet: over a whole window (a state a window ago, after the first step) no failure and little exchanged
             quiet = ring[0][0] > 0 and now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus
-            # in flight: nothing touched anything for 20 steps; what may still come is what the look-ahead predicts
+            # in flight: no fragment touched another or the plane for 20 steps (a crack's faces inside a fragment may);
+            # what may still come is what the look-ahead predicts
             flight = s.flight_end and flying >= 20
             if quiet or flight:
                 ahead = None

@@ -252,12 +252,23 @@ class Outputs(unittest.TestCase):
         flight, windowed = run(ImpactSettings(**case), progress=None), run(ImpactSettings(flight_end=False, window=3e-5, **case), progress=None)
         self.assertEqual(flight["end_criterion"], "flight")
         self.assertEqual(windowed["end_criterion"], "quiet")
+        self.assertFalse(O.engines[-1].fragmentsTouch)  # the windowed run's last step: nothing touched the flying particle
         self.assertLess(flight["steps"], windowed["steps"] / 2)
         self.assertEqual((flight["D_w"], flight["N_f"]), (windowed["D_w"], windowed["N_f"]))
         self.assertAlmostEqual(flight["e_k2"], windowed["e_k2"], delta=0.01 * windowed["e_k2"])
         self.assertLess(flight["energy_closure_error"], 1e-9)
         with self.assertRaises(TypeError):
             ImpactSettings(flight_end="yes").checked()
+
+    def test_a_crack_inside_a_flying_fragment_does_not_hold_its_end(self):
+        # 20 cells at 1 m/s, seed 0: two interfaces fail, the particle stays one fragment and flies off with the faces of
+        # its cracks touching: a contact inside the fragment (touching), not between fragments (fragmentsTouch)
+        r = run(ImpactSettings(cells=20, seed=0, velocity=1.0), progress=None)
+        self.assertEqual(r["end_criterion"], "flight")
+        self.assertGreaterEqual(r["N_failed"], 1)
+        self.assertEqual(r["N_f"], 1)
+        self.assertTrue(O.engines[-1].touching)
+        self.assertFalse(O.engines[-1].fragmentsTouch)
 
     def test_a_flight_ends_only_once_no_contact_is_predicted(self):
         # 20 cells at 1 m/s, seed 1: the particle leaves the plane tumbling and meets it again; the look-ahead sees that
