@@ -532,6 +532,8 @@ void MoreauJeanSolver::action()
 	sweeps = 0;
 	bool hasContactPoint = false; // a cohesionless point in the problem solved (its last pose, after refused checks)
 	bool contactBetweenFragments = false; // ... of it between two fragments, or a fragment and a body that is no cell
+	std::vector<char> touchesOthers;       // by fragment label: such a contact of it
+	auto fragmentLabel = [&](Body::id_t id) { return size_t(id) < fragmentOf.size() ? fragmentOf[size_t(id)] : -1; };
 	bcm::solver::SolvedParts solvedParts; // a step solved again after a refused check reuses the parts it left unchanged
 	for (;;) { // once, or again without the rigid fragments a check refused
 		dofs = freeDofs;
@@ -719,11 +721,16 @@ void MoreauJeanSolver::action()
 		// a step longer than a collision may last (FlightTimeStepper) in which a contact can close: taken again as one
 		hasContactPoint = std::any_of(points.begin(), points.end(), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
 		// a contact of a fragment with something else (another fragment, the plane): a crack inside a fragment is not one
-		contactBetweenFragments = std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+		contactBetweenFragments = false;
+		touchesOthers.assign(fragmentOf.empty() ? 0 : size_t(*std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1), 0);
+		for (const Group& g : groups) {
 			const bool contact = std::any_of(points.begin() + long(g.first), points.begin() + long(g.first + g.count), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
-			const int  fa = size_t(g.id1) < fragmentOf.size() ? fragmentOf[size_t(g.id1)] : -1, fb = size_t(g.id2) < fragmentOf.size() ? fragmentOf[size_t(g.id2)] : -1;
-			return contact && (fa < 0 || fb < 0 || fa != fb);
-		});
+			const int  fa = fragmentLabel(g.id1), fb = fragmentLabel(g.id2);
+			if (!contact || (fa >= 0 && fa == fb)) continue;
+			contactBetweenFragments = true;
+			for (int f : { fa, fb })
+				if (f >= 0) touchesOthers[size_t(f)] = 1;
+		}
 		if (collisionStep > 0 && h > collisionStep && hasContactPoint) {
 			++shortenedSteps;
 			scene->dt = collisionStep;
@@ -868,6 +875,9 @@ void MoreauJeanSolver::action()
 		}
 	nFailedLastStep                         = 0;
 	for (Group& g : groups) {
+		// inside a fragment that touches nothing else (in flight): what its interfaces and cracks take from its motion
+		const int  label = fragmentLabel(g.id1);
+		const bool free  = label >= 0 && label == fragmentLabel(g.id2) && size_t(label) < touchesOthers.size() && !touchesOthers[size_t(label)];
 		// the impulses being replaced, in the new points' order, for the next step's extrapolated warm start
 		if (warmStartOrder == 2 && g.bonded) g.phys->olderImpulses = impulsesFor(*g.phys, g.keys);
 		else g.phys->olderImpulses.clear();
@@ -879,6 +889,8 @@ void MoreauJeanSolver::action()
 			const Vec3&  uf = uFree[g.first + k];
 			const Real   wn = 0.5 * p.r[0] * (uf[0] + up[0]);
 			const Real   wt = 0.5 * p.r.tail<2>().dot(uf.tail<2>() + up.tail<2>());
+			// the quiet criterion's share (impact.py): all a cohesive point takes, a contact's collision, not its friction
+			if (free) freeFragmentExchange += p.law == bcm::solver::Law::Cohesive ? -(wn + wt) : -wn;
 			g.phys->impulses.push_back(p.r);
 			g.phys->impulseKeys.push_back(g.keys[k]);
 			if (p.law == bcm::solver::Law::Cohesive) {

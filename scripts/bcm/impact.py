@@ -93,7 +93,9 @@ class ImpactSettings:
     within reach, no interface failed: the particle or all its fragments in free flight, cracks inside a fragment not
     counted; MoreauJeanSolver.fragmentsTouch) and the look-ahead finds no contact within the next window
     (whatever end_guard says): their motions then change only through gravity and the slow drift of a self-stressed
-    fragment's interfaces (end_criterion 'flight'; False: only the quiet window ends a run). end_time [s]: run
+    fragment's interfaces (end_criterion 'flight'); likewise what a fragment in flight takes from its own motion while
+    others still touch is left out of the quiet criterion (MoreauJeanSolver.freeFragmentExchange). False: the quiet
+    window alone, counting every fragment. end_time [s]: run
     exactly that long after contact instead (for comparing runs at one instant). landing: 'random'
     (uniform orientation from the seed), or 'vertex', 'edge', 'face' (an icosahedron's vertex, edge or
     face down: the hard cases, reproducible).
@@ -349,7 +351,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         O.step()
         steps += 1
         t += O.dt  # the step's length: the stepper sets it at the start of a step, the solver may shorten it
-        ring.append((t, _exchanged(), solver.failedArea))  # the area also grows when single points fail
+        # the area also grows when single points fail; with flight_end a fragment in flight takes no part in the exchange
+        ring.append((t, _exchanged() - (solver.freeFragmentExchange if s.flight_end else 0.0), solver.failedArea))
         while len(ring) > 2 and ring[1][0] <= t - window * (1 - 1e-9):
             ring.popleft()  # ring[0]: the last state at least a window ago
         if vtk and steps % vtk_every == 0:

@@ -270,6 +270,14 @@ class Outputs(unittest.TestCase):
         self.assertTrue(O.engines[-1].touching)
         self.assertFalse(O.engines[-1].fragmentsTouch)
 
+    def test_what_a_flying_fragment_takes_from_its_own_motion_is_counted_apart(self):
+        # 20 cells at 1 m/s, seed 1, through a 30 µs window: the bounced particle's self-stressed interfaces take ~1e-3
+        # W_k- from its motion in flight, booked as collisions and stored energy like any other and counted apart too
+        r = run(ImpactSettings(cells=20, seed=1, velocity=1.0, flight_end=False, window=3e-5), progress=None)
+        free = O.engines[-1].freeFragmentExchange
+        self.assertGreater(free, 1e-4 * r["W_k_minus"])
+        self.assertLess(free, O.energy["collisionCells"] + O.energy["interfaceStored"])
+
     def test_a_flight_ends_only_once_no_contact_is_predicted(self):
         # 20 cells at 1 m/s, seed 1: the particle leaves the plane tumbling and meets it again; the look-ahead sees that
         # coming and the run goes on through it before it ends in flight
