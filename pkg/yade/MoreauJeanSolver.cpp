@@ -719,14 +719,16 @@ void MoreauJeanSolver::action()
 		}
 
 		// a step longer than a collision may last (FlightTimeStepper) in which a contact can close: taken again as one
-		hasContactPoint = std::any_of(points.begin(), points.end(), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
-		// a contact of a fragment with something else (another fragment, the plane): a crack inside a fragment is not one
-		contactBetweenFragments = false;
+		// every point is in a group; a contact of a fragment with something else (another fragment, the plane) is one
+		// between fragments, a crack inside a fragment is not
+		hasContactPoint = contactBetweenFragments = false;
 		touchesOthers.assign(fragmentOf.empty() ? 0 : size_t(*std::max_element(fragmentOf.begin(), fragmentOf.end()) + 1), 0);
 		for (const Group& g : groups) {
 			const bool contact = std::any_of(points.begin() + long(g.first), points.begin() + long(g.first + g.count), [](const Point& p) { return p.law == bcm::solver::Law::SignoriniCoulomb; });
-			const int  fa = fragmentLabel(g.id1), fb = fragmentLabel(g.id2);
-			if (!contact || (fa >= 0 && fa == fb)) continue;
+			if (!contact) continue;
+			hasContactPoint = true;
+			const int fa = fragmentLabel(g.id1), fb = fragmentLabel(g.id2);
+			if (fa >= 0 && fa == fb) continue;
 			contactBetweenFragments = true;
 			for (int f : { fa, fb })
 				if (f >= 0) touchesOthers[size_t(f)] = 1;

@@ -363,7 +363,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         if s.end_time is None and t >= hold_until:
             then, now = ring[0], ring[-1]
             # quiet: over a whole window (a state a window ago, after the first step) no failure and little exchanged
-            quiet = ring[0][0] > 0 and now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus
+            quiet = then[0] > 0 and now[2] == then[2] and now[1] - then[1] <= s.quiet * W_k_minus
             # in flight: no fragment touched another or the plane for 20 steps (a crack's faces inside a fragment may);
             # what may still come is what the look-ahead predicts
             flight = s.flight_end and flying >= 20
