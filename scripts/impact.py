@@ -111,6 +111,10 @@ add("--window", type=float, help="window of the end criterion [s] (default D/v)"
 add("--end-guard", action=argparse.BooleanOptionalAction, default=D.end_guard,
     help="before a quiet end, predict the fragments' rigid motions over the next window and go on while one would touch "
          "the plane or approach another fragment (default: %(default)s)")
+add("--guard-energy", type=float, default=D.guard_energy,
+    help="leave out of the look-ahead (--end-guard, --flight-end) the slowest fragments whose kinetic energies add up to "
+         "at most this fraction of W_k-: their contacts cannot take more from the motion (default %(default)s; 0: every "
+         "fragment counts)")
 add("--flight-end", action=argparse.BooleanOptionalAction, default=D.flight_end,
     help="also end once no fragment has touched another or the plane for 20 steps (the particle or its fragments in free "
          "flight; cracks inside a fragment do not count) and their predicted rigid motions touch nothing within the next "
@@ -156,7 +160,7 @@ settings = ImpactSettings(
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_wake_restarts=args.rigid_wake_restarts, rigid_intact=args.rigid_intact, independent_parts=args.independent_parts, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
     check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol, newton_after=args.newton_after, delassus_every=args.delassus_every,
-    points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, end_guard=args.end_guard, flight_end=args.flight_end, max_time=args.max_time,
+    points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, end_guard=args.end_guard, guard_energy=args.guard_energy, flight_end=args.flight_end, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)
 try:
     settings = settings.checked()

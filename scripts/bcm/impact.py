@@ -88,7 +88,11 @@ class ImpactSettings:
     quiet·W_k⁻ (collisions, fracture and stored energy; sliding friction is not counted, it can last for
     seconds on the plane); failing that, the run stops at max_time after contact. end_guard (default True): before it ends quiet, the
     run also asks whether a fragment, moving on as a rigid body, would touch the plane or come closer to another
-    fragment within the next window (bcm.lookahead), and goes on until then if so. flight_end (default True): the
+    fragment within the next window (bcm.lookahead), and goes on until then if so. guard_energy (default 10⁻³, the
+    quiet window's tolerance; 0: every predicted contact counts, the rule until 2026-12-25): the slowest fragments,
+    whose kinetic energies (plus what gravity adds over the window) come to at most guard_energy·W_k⁻ together, are
+    left out of the look-ahead, for this and for the end in flight: a collision takes at most that much from the motion.
+    flight_end (default True): the
     impact is also over once no fragment has touched another or the plane for 20 steps (no contact point between them
     within reach, no interface failed: the particle or all its fragments in free flight, cracks inside a fragment not
     counted; MoreauJeanSolver.fragmentsTouch) and the look-ahead finds no contact within the next window
@@ -150,6 +154,7 @@ class ImpactSettings:
     quiet: float = 1e-3
     window: float = None
     end_guard: bool = True
+    guard_energy: float = 1e-3
     flight_end: bool = True
     max_time: float = None
     end_time: float = None
@@ -197,6 +202,7 @@ class ImpactSettings:
         c.independent_parts = checks.boolean("independent_parts", c.independent_parts)
         c.rigid_wake_restarts = checks.boolean("rigid_wake_restarts", c.rigid_wake_restarts)
         c.end_guard = checks.boolean("end_guard", c.end_guard)
+        c.guard_energy = checks.real("guard_energy", c.guard_energy, 0, 1)
         c.flight_end = checks.boolean("flight_end", c.flight_end)
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
         c.flight_sweeps = checks.integer("flight_sweeps", c.flight_sweeps, 0)
@@ -371,7 +377,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
                 ahead = None
                 if s.end_guard or flight:
                     fragments.update()
-                    ahead = lookahead.scene_contact_ahead(fragments, window, guard_margin, (0, 0, -GRAVITY), supported=not flight)
+                    ahead = lookahead.scene_contact_ahead(fragments, window, guard_margin, (0, 0, -GRAVITY), supported=not flight,
+                                                         negligible=s.guard_energy * W_k_minus)
                 if ahead is None:
                     end = "quiet" if quiet else "flight"
                     break

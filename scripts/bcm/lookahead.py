@@ -8,7 +8,15 @@ between two samples (at most max_samples of them).  A fragment already touching 
 its contacts' dissipation is what the quiet criterion measures).  Between fragments the cells are bounded by spheres
 (centroid, farthest vertex), and a pair counts only if it comes within the margin while getting closer by more than
 the margin: fragments that just separated overlap as spheres, and only approaching them matters.  Conservative by
-design: a predicted contact only makes a run go on, never end sooner."""
+design: a predicted contact only makes a run go on, never end sooner.
+
+Contacts that cannot matter are not predicted: given the fragments' kinetic energies and a `negligible` energy, the
+slowest fragments whose kinetic energies add up to at most that much are left out of the plane test and out of the
+pairs they form with one another (a pair with any other fragment still counts).  A collision takes from the motion
+at most the colliding fragments' kinetic energy at that moment, so with each fragment's energy counted as its kinetic
+energy plus what gravity can add over the horizon (scene_contact_ahead does), what a run misses by ending before those
+contacts is bounded by `negligible`: the impact's end gives it the quiet window's own tolerance
+(ImpactSettings.guard_energy)."""
 import math
 
 import numpy as np
@@ -27,15 +35,34 @@ def _rotations(omega, times):
     return np.eye(3) + np.sin(a)[:, None, None] * K + (1 - np.cos(a))[:, None, None] * (K @ K)
 
 
-def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, max_samples=2000):
+def negligible_fragments(kinetic, negligible):
+    """The indices of the slowest fragments whose kinetic energies (`kinetic`, one per fragment) add up to at most
+    `negligible` (ties by index)."""
+    small, total = set(), 0.0
+    for k in sorted(range(len(kinetic)), key=lambda k: (kinetic[k], k)):
+        total += kinetic[k]
+        if total > negligible:
+            break
+        small.add(k)
+    return small
+
+
+def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, max_samples=2000, kinetic=None,
+                  negligible=0.0):
     """The earliest time in (0, horizon] at which a fragment is predicted to touch the plane z = plane_z from above or
     to come within `margin` of another fragment, or None.  `fragments`: dicts with the rigid motion (center, velocity,
     angular_velocity, as fragments.Fragment has them) and the cells (dicts with centre and world vertices, k x 3);
-    `touching_plane`: indices of the fragments touching the plane now."""
+    `touching_plane`: indices of the fragments touching the plane now; `kinetic` (one per fragment) and `negligible`
+    [J]: the fragments negligible_fragments() names are left out (the module's docstring)."""
     if not (horizon > 0 and margin > 0):
         raise ValueError("horizon = %r and margin = %r are invalid: both must be > 0" % (horizon, margin))
+    if not negligible >= 0:
+        raise ValueError("negligible = %r is invalid: it must be >= 0 [J]" % (negligible,))
+    if kinetic is not None and len(kinetic) != len(fragments):
+        raise ValueError("kinetic has %d energies for %d fragments: one per fragment" % (len(kinetic), len(fragments)))
     if not fragments:
         return None
+    small = negligible_fragments(kinetic, negligible) if kinetic is not None and negligible > 0 else set()
     g = np.asarray(gravity, float)
     motions = [tuple(np.asarray(f[key], float) for key in ("center", "velocity", "angular_velocity")) for f in fragments]
     cells = [c for f in fragments for c in f["cells"]]
@@ -53,7 +80,7 @@ def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0,
     earliest = None
     # the plane: the lowest vertex of each fragment that touches nothing there now
     for k in range(len(fragments)):
-        if k in touching_plane:
+        if k in touching_plane or k in small:
             continue
         C = motions[k][0]
         vertices = np.concatenate([np.asarray(c["vertices"], float) for c in fragments[k]["cells"]]) - C
@@ -65,7 +92,8 @@ def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0,
     if len(fragments) > 1:
         arms = centres - np.array([m[0] for m in motions])[of]
         paths = shifts[of].transpose(1, 0, 2) + np.einsum("ntij,nj->tni", rotations[of], arms)  # (samples + 1, cells, 3)
-        other = of[:, None] != of[None, :]
+        minor = np.array([k in small for k in of], bool)
+        other = (of[:, None] != of[None, :]) & ~(minor[:, None] & minor[None, :])
         reach = radii[:, None] + radii[None, :]
         now = np.linalg.norm(paths[0][:, None, :] - paths[0][None, :, :], axis=2) - reach
         block = max(1, int(2e6 // (len(cells) ** 2)))
@@ -83,11 +111,14 @@ def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0,
     return earliest
 
 
-def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, supported=True):
-    """contact_ahead for the YADE scene: `fragments` a fragments.Fragments, whose rigid-body summaries give the motions;
-    the cells' shapes, and the fragments touching the plane (a real contact with a body that is not a cell).  With
-    supported=False no fragment is left out of the plane test: a scene in flight, where a fragment that has just left
-    the plane may still have contact geometry with it (within the detection's alert distance) without resting on it."""
+def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, supported=True, negligible=0.0):
+    """contact_ahead for the YADE scene: `fragments` a fragments.Fragments, whose rigid-body summaries give the motions
+    and the energies by which the fragments whose contacts are negligible are left out (each fragment's cells' kinetic
+    energies, its inner motion included, plus the most gravity adds over the horizon: m g (|V_z| h + g h²/2)); the
+    cells' shapes, and the fragments touching the plane (a real contact with a body that is not a cell).  With
+    supported=False no fragment touching the plane is left out of the plane test: a scene in flight, where a fragment
+    that has just left the plane may still have contact geometry with it (within the detection's alert distance)
+    without resting on it."""
     from yade import O
 
     summaries = fragments.fragments()
@@ -105,4 +136,6 @@ def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), p
             continue
         if (I.id1 in index) != (I.id2 in index):
             touching.add(index[I.id1 if I.id1 in index else I.id2])
-    return contact_ahead(pieces, touching, horizon, margin, gravity, plane_z)
+    g = float(np.linalg.norm(gravity))
+    energy = [f.kinetic + f.mass * g * (abs(float(f.velocity[2])) * horizon + 0.5 * g * horizon ** 2) for f in summaries]
+    return contact_ahead(pieces, touching, horizon, margin, gravity, plane_z, kinetic=energy, negligible=negligible)

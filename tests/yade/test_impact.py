@@ -244,6 +244,19 @@ class Outputs(unittest.TestCase):
         with self.assertRaises(TypeError):
             ImpactSettings(end_guard="yes").checked()
 
+    def test_slow_fragments_whose_contacts_cannot_matter_do_not_hold_the_end(self):
+        # 20 cells at 10 m/s, seed 0: every predicted contact holds the run 7 times (1,249 steps); with the slowest
+        # fragments that carry 5 % of W_k- together left out of the look-ahead, once (781 steps): what the run no longer
+        # waits for can take at most that much from the motion
+        self.assertEqual(ImpactSettings().guard_energy, ImpactSettings().quiet)
+        case = dict(cells=20, seed=0, velocity=10.0, window=3e-5, max_sweeps=1000)
+        every, some = run(ImpactSettings(guard_energy=0.0, **case), progress=None), run(ImpactSettings(guard_energy=0.05, **case), progress=None)
+        self.assertLess(some["end_guard_holds"], every["end_guard_holds"])
+        self.assertLess(some["steps"], every["steps"])
+        self.assertEqual((some["D_w"], some["N_f"]), (every["D_w"], every["N_f"]))
+        self.assertLess(abs(some["e_k2"] - every["e_k2"]), 0.05)
+        self.assertEqual(some["guard_energy"], 0.05)
+
     def test_a_particle_in_free_flight_has_ended_its_impact(self):
         # 20 cells at 0.5 m/s bounce off intact: with the flight end (the default) the run stops 20 steps after the last
         # step that touched anything (33 steps); with the quiet window alone (30 µs here) 161 steps, the same outcome
@@ -289,7 +302,8 @@ class Outputs(unittest.TestCase):
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
                              (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
-                             (dict(convergence="energy"), "convergence"), (dict(compression_passes=-1), "compression_passes")):
+                             (dict(convergence="energy"), "convergence"), (dict(compression_passes=-1), "compression_passes"),
+                             (dict(guard_energy=-1e-3), "guard_energy"), (dict(guard_energy=2.0), "guard_energy")):
             with self.assertRaises(ValueError) as e:
                 ImpactSettings(**kwargs).checked()
             self.assertTrue(str(e.exception).startswith(name + " "), str(e.exception))

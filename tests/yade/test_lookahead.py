@@ -4,7 +4,7 @@ import unittest
 
 import numpy as np
 
-from bcm.lookahead import contact_ahead
+from bcm.lookahead import contact_ahead, negligible_fragments
 
 G = 9.81
 
@@ -61,10 +61,32 @@ class ContactAhead(unittest.TestCase):
         # the same two cells in one fragment (their momenta cancel: it is at rest): nothing between fragments to meet
         self.assertIsNone(contact_ahead([fragment(a, b)], set(), 1e-4, self.margin))
 
+    def test_the_slowest_fragments_within_the_negligible_energy_are_left_out(self):
+        # ascending energies 1, 2, 3 (indices 2, 0, 1): within 3.5 the first two together, within 0.5 none
+        self.assertEqual(negligible_fragments([2.0, 3.0, 1.0], 3.5), {0, 2})
+        self.assertEqual(negligible_fragments([2.0, 3.0, 1.0], 0.5), set())
+        self.assertEqual(negligible_fragments([2.0, 3.0, 1.0], 6.0), {0, 1, 2})
+
+    def test_a_negligible_fragment_falling_on_the_plane_holds_nothing(self):
+        falling = [fragment(cube((0, 0, 1e-4 + 1e-5)), velocity=(0, 0, -0.1))]
+        self.assertIsNotNone(contact_ahead(falling, set(), 1e-3, self.margin, kinetic=[1.0], negligible=0.5))
+        self.assertIsNone(contact_ahead(falling, set(), 1e-3, self.margin, kinetic=[1.0], negligible=1.0))
+
+    def test_two_negligible_fragments_may_meet_but_not_one_with_a_fragment_that_counts(self):
+        a, b = cube((0, 0, 1e-3)), cube((2.2e-4 * math.sqrt(3), 0, 1e-3))
+        closing = [fragment(a, velocity=(1, 0, 0)), fragment(b, velocity=(-1, 0, 0))]
+        self.assertIsNone(contact_ahead(closing, set(), 1e-4, self.margin, kinetic=[1.0, 1.0], negligible=2.0))
+        # the energies add up: only the slower one is negligible, and its pair with the other still counts
+        self.assertIsNotNone(contact_ahead(closing, set(), 1e-4, self.margin, kinetic=[1.0, 1.5], negligible=2.0))
+
     def test_bad_horizon_or_margin_is_refused(self):
         for horizon, margin in ((0, 1e-6), (1e-4, 0), (-1, 1e-6)):
             with self.assertRaises(ValueError):
                 contact_ahead([fragment(cube((0, 0, 1)))], set(), horizon, margin)
+        with self.assertRaises(ValueError):
+            contact_ahead([fragment(cube((0, 0, 1)))], set(), 1e-4, 1e-6, kinetic=[1.0], negligible=-1.0)
+        with self.assertRaises(ValueError):
+            contact_ahead([fragment(cube((0, 0, 1)))], set(), 1e-4, 1e-6, kinetic=[1.0, 2.0], negligible=1.0)
 
 
 if __name__ == "__main__":
