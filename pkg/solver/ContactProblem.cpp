@@ -33,11 +33,11 @@ namespace solver {
 	bool prepareLocalSolve(Point& p)
 	{
 		if (p.law == Law::Cohesive) { // W nonsingular with W_nn > 0 exactly when its Schur complement is
-			p.cohesive = law::CohesiveOperator(p.W);
-			return p.W(0, 0) > 0 && p.cohesive.schur.inverse.allFinite() && p.cohesive.tangential.inverse.allFinite();
+			p.factorised = law::CohesiveOperator(p.W);
+			return p.W(0, 0) > 0 && p.cohesive().schur.inverse.allFinite() && p.cohesive().tangential.inverse.allFinite();
 		}
-		p.Winv = p.W.inverse();
-		return p.W(0, 0) > 0 && p.Winv.allFinite();
+		p.factorised = Mat3(p.W.inverse());
+		return p.W(0, 0) > 0 && p.Winv().allFinite();
 	}
 
 	void applyAllImpulses(std::vector<BodyDofs>& bodies, const std::vector<BodyDofs>& free, const std::vector<Point>& points)

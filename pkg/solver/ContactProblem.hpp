@@ -5,6 +5,7 @@
 #include "law/LocalSolvers.hpp"
 #include <algorithm>
 #include <cmath>
+#include <variant>
 #include <vector>
 
 namespace bcm {
@@ -33,12 +34,19 @@ namespace solver {
 
 	enum class Law { Cohesive, SignoriniCoulomb };
 
-	struct alignas(64) Point {
+	// A sweep streams every point through memory (at 1,000 cells 20,000 of them, past what the caches hold), so a point
+	// keeps only what its law reads: W factorised either way in one storage, not both side by side (536 bytes, not 640).
+	struct Point {
 		int  a, b;          // body indices (into the BodyDofs array); the impulse acts on b, its opposite on a
 		Vec3 ra, rb;        // lever arms: point on a minus a's centre, point on b minus b's centre (world)
 		Mat3 frame;         // columns: normal (from a to b), tangent 1, tangent 2
-		Mat3 W, Winv;       // Delassus block in the local frame and its inverse (Law::SignoriniCoulomb only)
-		law::CohesiveOperator cohesive; // W factorised for the cohesive local solve (Law::Cohesive only)
+		Mat3 W;             // Delassus block in the local frame
+		// W factorised for the local solve (prepareLocalSolve): the cohesive operator (Law::Cohesive) or W⁻¹
+		// (Law::SignoriniCoulomb); the accessors read the one the law has
+		std::variant<law::CohesiveOperator, Mat3> factorised;
+		law::CohesiveOperator&       cohesive() { return *std::get_if<law::CohesiveOperator>(&factorised); }
+		const law::CohesiveOperator& cohesive() const { return *std::get_if<law::CohesiveOperator>(&factorised); }
+		const Mat3&                  Winv() const { return *std::get_if<Mat3>(&factorised); }
 		law::CohesiveHints hints;   // what its last local solve found: the next sweep's start (Law::Cohesive only)
 		Vec3 shift;         // law shift added to the local velocity (gap/h, Δ/h, restitution)
 		Vec3 r;             // impulse in the local frame (warm start in, solution out)

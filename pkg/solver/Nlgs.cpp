@@ -18,7 +18,7 @@ namespace solver {
 		// 2. Its law's exact solution.
 		[[gnu::always_inline]] inline Vec3 localSolution(Point& p, const Vec3& c)
 		{
-			return p.law == Law::Cohesive ? law::solveCohesive(p.cohesive, c, p.tensionCap, p.shearCap, &p.hints) : law::solveSignoriniCoulomb(p.W, p.Winv, c, p.mu, p.r);
+			return p.law == Law::Cohesive ? law::solveCohesive(p.cohesive(), c, p.tensionCap, p.shearCap, &p.hints) : law::solveSignoriniCoulomb(p.W, p.Winv(), c, p.mu, p.r);
 		}
 		// 3. The (relaxed) correction applied to the bodies and the impulse; returns the point's term of the convergence
 		// measure.  Measured: the correction the law asks for, not the relaxed one applied (ω < 1 would otherwise stop the
@@ -108,13 +108,15 @@ namespace solver {
 			}
 			// Points beyond the last-level cache (Settings::prefetchAbove) are requested `ahead` slots before they are
 			// updated, each of their cache lines: the hardware's stream prefetch does not keep up with two streams of
-			// 640-byte points (0.80–0.85 of the time per update at 1,000 cells; within the cache the requests only cost
-			// instructions, 1.04–1.05 of the time at 100 and 300 cells: docs/benchmarks.md).
+			// points of 500-odd bytes (0.80–0.85 of the time per update at 1,000 cells; within the cache the requests only
+			// cost instructions, 1.04–1.05 of the time at 100 and 300 cells: docs/benchmarks.md).  A point need not start a
+			// cache line: its last byte's line is requested too.
 			static constexpr size_t ahead = 4;
 			static void request(const Point& p)
 			{
 				const char* bytes = reinterpret_cast<const char*>(&p);
 				for (size_t line = 0; line < sizeof(Point); line += 64) __builtin_prefetch(bytes + line);
+				__builtin_prefetch(bytes + sizeof(Point) - 1);
 			}
 			template <bool Prefetch> void updateAll(std::vector<BodyDofs>& bodies, std::vector<Point>& points, const std::vector<size_t>& order, const Settings& settings)
 			{

@@ -524,7 +524,7 @@ void MoreauJeanSolver::action()
 	std::vector<RigidFragment>  rigid;
 	std::vector<int>            solverIndex(nb);
 	std::vector<Point>          points;
-	points.reserve(size_t(nPoints) + size_t(nPoints) / 4 + 16); // about last step's: no regrowth of 640-byte points
+	points.reserve(size_t(nPoints) + size_t(nPoints) / 4 + 16); // about last step's: no regrowth of 536-byte points
 	std::vector<Group>          groups;
 	std::vector<Vec3>           uFree; // local velocities at the free state, for the impulses' work
 	std::vector<InnerInterface> inner; // intact interfaces inside checked rigid fragments
@@ -653,7 +653,7 @@ void MoreauJeanSolver::action()
 				*cache = { std::vector<Mat3>(n), std::vector<bcm::law::CohesiveOperator>(n), std::vector<char>(n, 0), sa, sb, dofs[sa].fixed, dofs[sb].fixed, long(scene->iter) };
 			}
 			for (size_t k = 0; k < geom->points1.size(); ++k) {
-				// made in place (a point is 640 bytes): dropped again if it needs no unknown
+				// made in place (a point is 536 bytes): dropped again if it needs no unknown
 				Point& p = points.emplace_back();
 				p.a     = sa;
 				p.b     = sb;
@@ -665,7 +665,7 @@ void MoreauJeanSolver::action()
 				p.law               = cohesive ? bcm::solver::Law::Cohesive : bcm::solver::Law::SignoriniCoulomb;
 				if (cohesive && cache && cache->kept[k]) {
 					p.W        = cache->blocks[k];
-					p.cohesive = cache->operators[k];
+					p.factorised = cache->operators[k];
 					++keptBlocks;
 				} else {
 					if (!bcm::solver::computeDelassus(dofs, p)) { // no free DOF can act on this point
@@ -674,7 +674,7 @@ void MoreauJeanSolver::action()
 					}
 					if (cohesive && cache) {
 						cache->blocks[k]    = p.W;
-						cache->operators[k] = p.cohesive;
+						cache->operators[k] = p.cohesive();
 						cache->kept[k]      = 1;
 					}
 				}
@@ -903,8 +903,8 @@ void MoreauJeanSolver::action()
 				// made once and never changed: only one the kept operator lacks is copied back)
 				if (delassusEvery > 1 && cache.a == p.a && cache.b == p.b && size_t(idx) < cache.kept.size() && cache.kept[size_t(idx)]) {
 					bcm::law::CohesiveOperator& kept = cache.operators[size_t(idx)];
-					if (p.cohesive.schur.decomposed != kept.schur.decomposed || p.cohesive.tangential.decomposed != kept.tangential.decomposed)
-						kept = p.cohesive;
+					if (p.cohesive().schur.decomposed != kept.schur.decomposed || p.cohesive().tangential.decomposed != kept.tangential.decomposed)
+						kept = p.cohesive();
 				}
 				const bcm::law::InterfaceParameters par    = parametersOf(*g.bonded);
 				bcm::law::CohesivePoint             q      = cohesivePoint(*g.geom, *g.bonded, idx);
