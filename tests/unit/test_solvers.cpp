@@ -665,3 +665,23 @@ TEST(Solvers, TheLawResidualsFourLaneBuildGivesTheScalarSumsBits)
 		EXPECT_EQ(lanes.sum(s.bodies, impulses.data(), begin, end), expected) << begin << ", " << end;
 	}
 }
+
+// A point keeps one factorised block, its law's (ContactProblem.hpp): posing it again under the other law replaces it,
+// and the local solves read the right one (the cohesive operator's Schur complement, a contact's W⁻¹).
+TEST(ContactProblem, APointHoldsItsOwnLawsFactorisedBlock)
+{
+	std::vector<BodyDofs> bodies { ground(), cube(1) };
+	Point                 p = fixtures::verticalLink(0, 1);
+	p.ra                    = Vec3(0.1, -0.2, 0.3); // off the centre: a full 3×3 block
+	ASSERT_TRUE(computeDelassus(bodies, p));
+	ASSERT_TRUE(std::holds_alternative<bcm::law::CohesiveOperator>(p.factorised));
+	EXPECT_DOUBLE_EQ(p.cohesive().Wnn, p.W(0, 0));
+	p.law = Law::SignoriniCoulomb;
+	ASSERT_TRUE(prepareLocalSolve(p));
+	ASSERT_TRUE(std::holds_alternative<Mat3>(p.factorised));
+	EXPECT_LT((p.Winv() * p.W - Mat3::Identity()).norm(), 1e-12);
+	p.law = Law::Cohesive;
+	ASSERT_TRUE(prepareLocalSolve(p));
+	EXPECT_TRUE(std::holds_alternative<bcm::law::CohesiveOperator>(p.factorised));
+	EXPECT_LT(sizeof(Point), size_t(600)); // one block, not both side by side
+}
