@@ -35,34 +35,35 @@ def _rotations(omega, times):
     return np.eye(3) + np.sin(a)[:, None, None] * K + (1 - np.cos(a))[:, None, None] * (K @ K)
 
 
-def negligible_fragments(kinetic, negligible):
-    """The indices of the slowest fragments whose kinetic energies (`kinetic`, one per fragment) add up to at most
-    `negligible` (ties by index)."""
+def negligible_fragments(energies, negligible):
+    """The indices of the slowest fragments whose energies (one per fragment) add up to at most `negligible` (ties by
+    index)."""
     small, total = set(), 0.0
-    for k in sorted(range(len(kinetic)), key=lambda k: (kinetic[k], k)):
-        total += kinetic[k]
+    for k in sorted(range(len(energies)), key=lambda k: (energies[k], k)):
+        total += energies[k]
         if total > negligible:
             break
         small.add(k)
     return small
 
 
-def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, max_samples=2000, kinetic=None,
+def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, max_samples=2000, energies=None,
                   negligible=0.0):
     """The earliest time in (0, horizon] at which a fragment is predicted to touch the plane z = plane_z from above or
     to come within `margin` of another fragment, or None.  `fragments`: dicts with the rigid motion (center, velocity,
     angular_velocity, as fragments.Fragment has them) and the cells (dicts with centre and world vertices, k x 3);
-    `touching_plane`: indices of the fragments touching the plane now; `kinetic` (one per fragment) and `negligible`
-    [J]: the fragments negligible_fragments() names are left out (the module's docstring)."""
+    `touching_plane`: indices of the fragments touching the plane now; `energies` (one per fragment: what each could take
+    into a collision) and `negligible` [J]: the fragments negligible_fragments() names are left out (the module's
+    docstring)."""
     if not (horizon > 0 and margin > 0):
         raise ValueError("horizon = %r and margin = %r are invalid: both must be > 0" % (horizon, margin))
     if not negligible >= 0:
         raise ValueError("negligible = %r is invalid: it must be >= 0 [J]" % (negligible,))
-    if kinetic is not None and len(kinetic) != len(fragments):
-        raise ValueError("kinetic has %d energies for %d fragments: one per fragment" % (len(kinetic), len(fragments)))
+    if energies is not None and len(energies) != len(fragments):
+        raise ValueError("energies has %d values for %d fragments: one per fragment" % (len(energies), len(fragments)))
     if not fragments:
         return None
-    small = negligible_fragments(kinetic, negligible) if kinetic is not None and negligible > 0 else set()
+    small = negligible_fragments(energies, negligible) if energies is not None and negligible > 0 else set()
     g = np.asarray(gravity, float)
     motions = [tuple(np.asarray(f[key], float) for key in ("center", "velocity", "angular_velocity")) for f in fragments]
     cells = [c for f in fragments for c in f["cells"]]
@@ -114,7 +115,7 @@ def contact_ahead(fragments, touching_plane, horizon, margin, gravity=(0.0, 0.0,
 def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), plane_z=0.0, supported=True, negligible=0.0):
     """contact_ahead for the YADE scene: `fragments` a fragments.Fragments, whose rigid-body summaries give the motions
     and the energies by which the fragments whose contacts are negligible are left out (each fragment's cells' kinetic
-    energies, its inner motion included, plus the most gravity adds over the horizon: m g (|V_z| h + g h²/2)); the
+    energies, its inner motion included, plus the most gravity adds over the horizon: m g (|V·ĝ| h + g h²/2)); the
     cells' shapes, and the fragments touching the plane (a real contact with a body that is not a cell).  With
     supported=False no fragment touching the plane is left out of the plane test: a scene in flight, where a fragment
     that has just left the plane may still have contact geometry with it (within the detection's alert distance)
@@ -137,5 +138,6 @@ def scene_contact_ahead(fragments, horizon, margin, gravity=(0.0, 0.0, -9.81), p
         if (I.id1 in index) != (I.id2 in index):
             touching.add(index[I.id1 if I.id1 in index else I.id2])
     g = float(np.linalg.norm(gravity))
-    energy = [f.kinetic + f.mass * g * (abs(float(f.velocity[2])) * horizon + 0.5 * g * horizon ** 2) for f in summaries]
-    return contact_ahead(pieces, touching, horizon, margin, gravity, plane_z, kinetic=energy, negligible=negligible)
+    down = np.asarray(gravity, float) / g if g > 0 else np.zeros(3)
+    energies = [f.kinetic + f.mass * g * (abs(float(np.dot(f.velocity, down))) * horizon + 0.5 * g * horizon ** 2) for f in summaries]
+    return contact_ahead(pieces, touching, horizon, margin, gravity, plane_z, energies=energies, negligible=negligible)

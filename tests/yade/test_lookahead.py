@@ -69,24 +69,24 @@ class ContactAhead(unittest.TestCase):
 
     def test_a_negligible_fragment_falling_on_the_plane_holds_nothing(self):
         falling = [fragment(cube((0, 0, 1e-4 + 1e-5)), velocity=(0, 0, -0.1))]
-        self.assertIsNotNone(contact_ahead(falling, set(), 1e-3, self.margin, kinetic=[1.0], negligible=0.5))
-        self.assertIsNone(contact_ahead(falling, set(), 1e-3, self.margin, kinetic=[1.0], negligible=1.0))
+        self.assertIsNotNone(contact_ahead(falling, set(), 1e-3, self.margin, energies=[1.0], negligible=0.5))
+        self.assertIsNone(contact_ahead(falling, set(), 1e-3, self.margin, energies=[1.0], negligible=1.0))
 
     def test_two_negligible_fragments_may_meet_but_not_one_with_a_fragment_that_counts(self):
         a, b = cube((0, 0, 1e-3)), cube((2.2e-4 * math.sqrt(3), 0, 1e-3))
         closing = [fragment(a, velocity=(1, 0, 0)), fragment(b, velocity=(-1, 0, 0))]
-        self.assertIsNone(contact_ahead(closing, set(), 1e-4, self.margin, kinetic=[1.0, 1.0], negligible=2.0))
+        self.assertIsNone(contact_ahead(closing, set(), 1e-4, self.margin, energies=[1.0, 1.0], negligible=2.0))
         # the energies add up: only the slower one is negligible, and its pair with the other still counts
-        self.assertIsNotNone(contact_ahead(closing, set(), 1e-4, self.margin, kinetic=[1.0, 1.5], negligible=2.0))
+        self.assertIsNotNone(contact_ahead(closing, set(), 1e-4, self.margin, energies=[1.0, 1.5], negligible=2.0))
 
     def test_bad_horizon_or_margin_is_refused(self):
         for horizon, margin in ((0, 1e-6), (1e-4, 0), (-1, 1e-6)):
             with self.assertRaises(ValueError):
                 contact_ahead([fragment(cube((0, 0, 1)))], set(), horizon, margin)
         with self.assertRaises(ValueError):
-            contact_ahead([fragment(cube((0, 0, 1)))], set(), 1e-4, 1e-6, kinetic=[1.0], negligible=-1.0)
+            contact_ahead([fragment(cube((0, 0, 1)))], set(), 1e-4, 1e-6, energies=[1.0], negligible=-1.0)
         with self.assertRaises(ValueError):
-            contact_ahead([fragment(cube((0, 0, 1)))], set(), 1e-4, 1e-6, kinetic=[1.0, 2.0], negligible=1.0)
+            contact_ahead([fragment(cube((0, 0, 1)))], set(), 1e-4, 1e-6, energies=[1.0, 2.0], negligible=1.0)
 
 
 if __name__ == "__main__":
