@@ -33,6 +33,7 @@ CONFIGS = {
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
     "rigid100us": ({"rigid_after": 1e-4}, "the same after 100 us (the measured choice for slow impacts); a fast-closing contact restarts the count"),
     "window170us": ({"window": 1.7e-4}, "the end criterion's window 170 us at every speed (the main job's D/v) instead of D/v, the end guard looking as far ahead"),
+    "rho10000": ({"newton_rho": 1e4}, "Newton's proximal step newton_rho = 10^4 instead of 2000 (the rule until 2026-12-25)"),
     "guardall": ({"guard_energy": 0.0}, "every fragment's predicted contacts hold the end, however slow (the rule until 2026-12-25)"),
     "noflightend": ({"flight_end": False}, "no end in free flight: only the quiet window ends a run (the rule until 2026-12-25)"),
     "noguard": ({"end_guard": False}, "a quiet end without predicting the fragments' motion over the next window (the default until 2026-12-24)"),

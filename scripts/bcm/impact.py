@@ -61,7 +61,8 @@ class ImpactSettings:
     Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
     velocities, or 'nlgs'), tol (both), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
-    laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations (Newton's iterations in a step, whether it solves every step or takes over the steps NLGS left, newton_after; default 100) and newton_rho (newton), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
+    laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations (Newton's iterations in a step, whether it solves every step or takes over the steps NLGS left, newton_after; default 100) and newton_rho (Newton's proximal step in units of each point's compliance; default 2000,
+    10⁴ until 2026-12-25: docs/benchmarks.md "Newton's proximal step"), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies, the even ones swept side by side, then the odd ones: 4 for two threads; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), anderson_restart (>= 1: the growth of a sweep's measure over the last one that drops Anderson's memory,
@@ -127,7 +128,7 @@ class ImpactSettings:
     tol: float = 1e-4
     convergence: str = "velocityOrResidual"
     max_iterations: int = 100
-    newton_rho: float = 1e4
+    newton_rho: float = 2e3
     max_sweeps: int = 3000
     warm_start: bool = True
     warm_start_order: int = 1
