@@ -3,7 +3,7 @@ against the extrapolated warm start, domains and threads, or Newton), in the sam
 
     scripts/yade-bcm -n -x scripts/bench_impact.py [impact settings as key=value, e.g. cells=200] [--repeats 3] [--range]
                                                    [--configs new extrapolated domains4 threads2 newton rigid20us ...]
-                                                   [--seeds 0 1 2] [--velocities 6 10]
+                                                   [--seeds 0 1 2] [--velocities 6 10] [--tight data/tight_impacts.jsonl]
 (the settings first, or after "--": the lists of --configs, --seeds and --velocities would take them in)
 
 For each configuration: the median wall time over the repeats, steps, iterations (Newton) or sweeps (NLGS) per
@@ -12,14 +12,16 @@ step, unconverged steps, the cost per point evaluation, the split between partic
 results side by side.  --range adds the slow end of the paper's range with the first configuration: 100 cells at
 1, 2 and 4 m/s, seeds 0-2 (one run each), with wall times and unconverged steps.  With --seeds and/or --velocities, instead: every configuration once on every
 (velocity, seed) case, a table of cost and results per case with each configuration's differences from the
-first one, and the totals (a speed-against-error comparison over cases).  Timings are ratios and per-point
-costs on this machine, never pass/fail.
+first one, and the totals (a speed-against-error comparison over cases); --tight data/tight_impacts.jsonl adds each
+run's errors against the tight reference of its case (whole impacts at tol 1e-6, 20,000 sweeps) and their means.
+Timings are ratios and per-point costs on this machine, never pass/fail.
 """
 import argparse
 import statistics
 import sys
 
 from bcm.impact import ImpactSettings, run
+from bcmpost.regression import load_reference, tight_reference_of
 
 #: what is compared: name -> (ImpactSettings overrides, description)
 CONFIGS = {
@@ -33,7 +35,10 @@ CONFIGS = {
     "rigid40us": ({"rigid_after": 4e-5}, "the same after 40 us"),
     "rigid100us": ({"rigid_after": 1e-4}, "the same after 100 us (the measured choice for slow impacts); a fast-closing contact restarts the count"),
     "window170us": ({"window": 1.7e-4}, "the end criterion's window 170 us at every speed (the main job's D/v) instead of D/v, the end guard looking as far ahead"),
-    "rho10000": ({"newton_rho": 1e4}, "Newton's proximal step newton_rho = 10^4 instead of 2000 (the rule until 2026-12-25)"),
+    "rho10000": ({"newton_rho": 1e4}, "Newton's proximal step newton_rho = 10^4 instead of 1000, its test at NLGS's scale (until 2026-12-25 10^4 was tested at its own step)"),
+    "rho2000": ({"newton_rho": 2e3}, "Newton's proximal step newton_rho = 2000 instead of 1000"),
+    "rho500": ({"newton_rho": 500}, "Newton's proximal step newton_rho = 500 instead of 1000"),
+    "lenienttest": ({"newton_rho": 2e3, "newton_test_rho": 2e3}, "Newton's proximal step 2000 and its acceptance test at that step, not at NLGS's (the rule until 2026-12-25)"),
     "guardall": ({"guard_energy": 0.0}, "every fragment's predicted contacts hold the end, however slow (the rule until 2026-12-25)"),
     "noflightend": ({"flight_end": False}, "no end in free flight: only the quiet window ends a run (the rule until 2026-12-25)"),
     "noguard": ({"end_guard": False}, "a quiet end without predicting the fragments' motion over the next window (the default until 2026-12-24)"),
@@ -75,6 +80,8 @@ parser.add_argument("--repeats", type=int, default=3, help="runs of the same imp
 parser.add_argument("--range", action="store_true", help="also 1, 2, 4 m/s x seeds 0-2 with the first configuration")
 parser.add_argument("--seeds", type=int, nargs="+", help="cases: these seeds (with --velocities, or the default velocity)")
 parser.add_argument("--velocities", type=float, nargs="+", help="cases: these impact velocities [m/s] (with --seeds, or the default seed)")
+parser.add_argument("--tight", metavar="FILE", help="with --seeds/--velocities: also each run's errors against the tight reference "
+                    "of its case in FILE (JSON lines of impact.py results, e.g. data/tight_impacts.jsonl), and their means per configuration")
 parser.add_argument("settings", nargs="*", help="ImpactSettings overrides, key=value")
 args = parser.parse_args(sys.argv[1:])
 if args.repeats < 1:
@@ -108,11 +115,21 @@ def median_run(config, repeats, **extra):
     return r
 
 
+def tight_references(path):
+    """The tight references of a JSON-lines file, or an error naming it."""
+    try:
+        return load_reference(path)
+    except (OSError, ValueError) as e:
+        parser.error("--tight %s: cannot be read as JSON lines of impact results (%s)" % (path, e))
+
+
 def case_table():
     """Every configuration once per case; differences from the first configuration on the same case."""
     seeds = args.seeds or [overrides.get("seed", ImpactSettings().seed)]
     velocities = args.velocities or [overrides.get("velocity", ImpactSettings().velocity)]
     total = {c: [0.0, 0, 0] for c in args.configs}  # wall time, sweeps, unconverged steps
+    references = tight_references(args.tight) if args.tight else None
+    errors = {c: [] for c in args.configs}  # against the tight references: |D_w|, |e_k2| [%], |N_f|
     print("%5s %4s %-14s %8s %6s %9s %6s %7s %7s %7s %4s   %s" % ("v", "seed", "config", "wall s", "steps", "sweeps/st", "unconv",
                                                             "D_w", "eta", "e_k2", "N_f", "against %s: D_w, eta, e_k2, N_f" % args.configs[0]))
     for v in velocities:
@@ -128,11 +145,24 @@ def case_table():
                 print("%5g %4d %-14s %8.1f %6d %9.1f %6d %7.4f %7.4f %7.4f %4d   %+.2f %%, %+.2f %%, %+.2f %%, %+d"
                       % (v, seed, config, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"], r["unconverged_steps"],
                          r["D_w"], r["eta"], r["e_k2"], r["N_f"], rel("D_w"), rel("eta"), rel("e_k2"), r["N_f"] - first["N_f"]))
+                tight = tight_reference_of(r, references) if references else None
+                if tight:
+                    off = lambda key: 100 * (r[key] / tight[key] - 1) if tight[key] else 0.0
+                    errors[config].append((abs(off("D_w")), abs(off("e_k2")), abs(r["N_f"] - tight["N_f"])))
+                    print("%5s %4s %-14s against the tight reference (tol %g, %d steps): D_w %+.2f %%, e_k2 %+.2f %%, N_f %+d"
+                          % ("", "", "", tight["tol"], tight["steps"], off("D_w"), off("e_k2"), r["N_f"] - tight["N_f"]))
+                elif references is not None and config == args.configs[0]:
+                    print("%5s %4s %-14s (no tight reference of this impact in %s)" % ("", "", "", args.tight))
                 sys.stdout.flush()
     base = total[args.configs[0]]
     for config, (wall, sweeps, unconverged) in total.items():
         print("total %-14s %8.1f s (%.2f of %s), %d sweeps (%.2f), %d unconverged steps"
               % (config, wall, wall / base[0], args.configs[0], sweeps, sweeps / max(base[1], 1), unconverged))
+        if errors[config]:
+            e = errors[config]
+            print("      %-14s against %d tight references: mean |error| D_w %.2f %%, e_k2 %.2f %%, N_f %.1f; worst %.2f %%, %.2f %%, %d"
+                  % ("", len(e), statistics.mean(x[0] for x in e), statistics.mean(x[1] for x in e), statistics.mean(x[2] for x in e),
+                     max(x[0] for x in e), max(x[1] for x in e), max(x[2] for x in e)))
 
 
 if args.seeds or args.velocities:

@@ -281,15 +281,20 @@ namespace solver {
 		Workspace& w = *ws;
 		w.setUp(free, points, set);
 		const double denominator = referenceSquared(points, set.velocityFloor);
-		auto residual = [&]() {
-			const double sum = squaredLawResidual(bodies, points, set.rho);
+		auto residualAt = [&](double rhoScale) {
+			const double sum = squaredLawResidual(bodies, points, rhoScale);
 			rep.updates += long(points.size());
 			return denominator > 0 ? std::sqrt(sum / denominator) : std::sqrt(sum);
 		};
-		rep.residual = residual();
+		// The test accepts at testRho; the divergence guard watches the residual at the iteration's own ρ, the measure the
+		// proximal iteration decreases: NLGS's measure jumps as points move between cap and interior, and taken as the
+		// guard too it gave up 7 times on 117 replayed hand-overs and left 4 of them unsolved, against 3 and 1
+		// (docs/benchmarks.md, "Newton's proximal step, and what its test accepts").
+		auto guarded = [&]() { return set.testRho == set.rho ? rep.residual : residualAt(set.rho); };
+		rep.residual = residualAt(set.testRho);
 		if (rep.residual <= set.tolerance) return rep; // the warm start solves the step
 		rep.converged        = false;
-		double       best    = rep.residual;
+		double       best    = guarded();
 		const double smallDu = 1e-2 * set.tolerance * set.tolerance * denominator; // inner stop, on Σ|Δu|²
 		while (rep.sweeps < set.maxIterations) {
 			++rep.outer;
@@ -338,14 +343,15 @@ namespace solver {
 			// proximal update, then velocities exactly from the impulses
 			for (size_t k = 0; k < points.size(); ++k) points[k].r = w.pd[k].p;
 			applyAllImpulses(bodies, free, points);
-			rep.residual = residual();
+			rep.residual = residualAt(set.testRho);
 			if (rep.residual <= set.tolerance) {
 				rep.converged = true;
 				break;
 			}
 			// an inexact inner solve can make the proximal update diverge: give up early (the caller falls back)
-			best = std::min(best, rep.residual);
-			if (rep.residual > 100 * best || !std::isfinite(rep.residual)) break;
+			const double guard = guarded();
+			best               = std::min(best, guard);
+			if (guard > 100 * best || !std::isfinite(rep.residual)) break;
 		}
 		return rep;
 	}

@@ -35,6 +35,10 @@ namespace solver {
 		double tolerance     = 1e-6; // on sqrt(Σ|e_α|² / Σ(|u_ref,α|² + floor²)), e_α the natural residual
 		double velocityFloor = 0;    // as in the NLGS velocity measure
 		double rho           = 1e4;  // ρ_α = rho / W_α,nn: the proximal step in units of the point's compliance
+		// The acceptance test's laws' residual is taken at ρ_α = testRho / W_α,nn.  1: NLGS's residual test.  A larger one
+		// is more lenient: a point whose bodies move apart while its impulse is still d short of its cap counts for at
+		// most d/ρ_α.
+		double testRho       = 1;
 		int    maxIterations = 200;  // Newton iterations per step, over all proximal iterations
 		int    maxInner      = 30;   // Newton iterations per proximal iteration
 		int    maxCg         = 5;    // CG iterations before the preconditioning factorisation is renewed

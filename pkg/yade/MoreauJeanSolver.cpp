@@ -56,6 +56,7 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		sweepFrom   = lastValid.sweepFrom;
 		solver      = lastValid.solver;
 		newtonRho   = lastValid.newtonRho;
+		newtonTestRho = lastValid.newtonTestRho;
 		maxIterations = lastValid.maxIterations;
 		checkEvery    = lastValid.checkEvery;
 		warmStartOrder = lastValid.warmStartOrder;
@@ -72,7 +73,7 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		delassusEvery     = lastValid.delassusEvery;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, newtonTestRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery };
 }
 
 void MoreauJeanSolver::validate() const
@@ -84,6 +85,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.relaxation", relaxation, Range { 0, 2, true, true }, "relaxation");
 	bcm::requireInRange("MoreauJeanSolver.maxIterations", maxIterations, Range { 1, 1e9, false, false }, "largest number of Newton iterations");
 	bcm::requireInRange("MoreauJeanSolver.newtonRho", newtonRho, Range { 0, 1e12, true, false }, "proximal step");
+	bcm::requireInRange("MoreauJeanSolver.newtonTestRho", newtonTestRho, Range { 0, 1e12, true, false }, "proximal step of Newton's acceptance test");
 	bcm::requireInRange("MoreauJeanSolver.warmStartOrder", warmStartOrder, Range { 1, 2, false, false }, "order of the warm start");
 	bcm::requireInRange("MoreauJeanSolver.checkEvery", checkEvery, Range { 1, 1e9, false, false }, "sweeps between convergence checks");
 	bcm::requireInRange("MoreauJeanSolver.compressionPasses", compressionPasses, Range { 0, 100, false, false }, "passes over the points carrying compression after each sweep");
@@ -388,7 +390,10 @@ namespace {
 	}
 
 	// Newton from the points' impulses and the free velocities in `dofs`; if it does not converge, NLGS with `set` from
-	// those same impulses, its report in `nlgs`.  Returns whether NLGS solved the step.
+	// Newton's last impulses (admissible: projections), or from the impulses Newton started from if those are not
+	// finite; NLGS's report in `nlgs`.  Returns whether NLGS solved the step.  Newton's last iterate, though its residual
+	// may be above the one it started from, is the better start: over the 117 hand-overs of fifteen 1–10 m/s impacts,
+	// replayed, NLGS then solved 113 instead of 99 (docs/benchmarks.md, "Newton's proximal step, and what its test accepts").
 	bool newtonElseNlgs(std::vector<BodyDofs>& dofs, std::vector<Point>& points, const bcm::solver::Settings& set, const bcm::solver::NewtonSettings& ns,
 	                    std::shared_ptr<bcm::solver::ProximalNewton>& newton, bcm::solver::Report& newtonReport, bcm::solver::Report& nlgs, Real& newtonSeconds)
 	{
@@ -400,7 +405,8 @@ namespace {
 		newtonReport       = newton->solve(dofs, points, ns);
 		newtonSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 		if (newtonReport.converged) return false;
-		for (size_t k = 0; k < points.size(); ++k) points[k].r = start[k]; // slow where Newton is fast, but it always ends admissible
+		if (!std::isfinite(newtonReport.residual))
+			for (size_t k = 0; k < points.size(); ++k) points[k].r = start[k];
 		dofs = free;
 		nlgs = bcm::solver::solve(dofs, points, set);
 		return true;
@@ -794,6 +800,7 @@ void MoreauJeanSolver::action()
 		// intact fragment in flight has zero free relative velocities at its points.
 		ns.velocityFloor = std::max(gravity.norm() * h, set.velocityFloor);
 		ns.rho           = newtonRho;
+		ns.testRho       = newtonTestRho;
 		ns.maxIterations = maxIterations;
 		if (solver == "newton") fellBack = newtonElseNlgs(dofs, points, set, ns, newton, rep, fallback, newtonTime);
 		else {

@@ -50,14 +50,14 @@ private:
 		int         maxSweeps;
 		Real        relaxation;
 		std::string sweepOrder, convergence, sweepFrom, solver;
-		Real        newtonRho;
+		Real        newtonRho, newtonTestRho;
 		int         maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter;
 		Real        rigidWakeSpeed;
 		int         compressionPasses;
 		Real        velocityFloor, andersonRestart, flightTolerance;
 		int         newtonAfter, newtonMaxBodies, delassusEvery;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0, 0, 200, 1 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 1, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0, 0, 200, 1 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
@@ -113,6 +113,7 @@ public:
 		((long, newtonSteps, 0, Attr::readonly, "'nlgs' with :yref:`newtonAfter<MoreauJeanSolver.newtonAfter>`: steps handed to Newton (each independent part of a step counted: :yref:`independentParts<MoreauJeanSolver.independentParts>`), since the engine was created."))
 		((long, newtonSolvedSteps, 0, Attr::readonly, "... and of those, the steps Newton solved (the others NLGS finished)."))
 		((Real, newtonRho, 1e4, Attr::triggerPostLoad, "'newton': proximal step of each point in units of its compliance, ρ_α = newtonRho / W_α,nn, > 0. Larger: fewer proximal iterations, stiffer Newton systems."))
+		((Real, newtonTestRho, 1, Attr::triggerPostLoad, "'newton': the laws' natural residual by which Newton accepts a step is taken at ρ_α = newtonTestRho / W_α,nn, > 0. 1 (default): NLGS's residual test (:yref:`convergence<MoreauJeanSolver.convergence>` 'residual'), so that a step Newton accepts would pass NLGS's test. Setting it to :yref:`newtonRho<MoreauJeanSolver.newtonRho>` is the rule before 2026-12-25, more lenient the larger ρ: a point whose bodies move apart while its impulse is still d short of its cap counts for at most d / ρ_α (docs/benchmarks.md, 'Newton's proximal step, and what its test accepts')."))
 		((std::string, convergence, "velocityOrResidual", Attr::triggerPostLoad, "Convergence measure of a sweep: 'velocityOrResidual' (default) — the 'velocity' iteration, stopped as soon as either its measure or the 'residual' one (tested after sweeps 1, 9, 17, ...) is below the tolerance: measured over seeds 0-2 of the default impact, 0.35 of the sweeps of 'velocity' and 15 capped steps instead of 168; 'velocity' — sqrt(Σ|W_α Δr_α|² / Σ|u_free,α|²), the relative-velocity corrections the sweep still made against the free relative velocities the impulses correct; or 'impulse' — sqrt(Σ|Δr|²/Σ|r|²), much stricter on intact particles, whose impulses are not unique (statically indeterminate) and drift along self-stress states after the motion has converged; or 'residual' — sqrt(Σ|e_α|² / Σ|u_free,α|²), e_α the natural residual of each point's law at the velocities after the sweep (zero exactly when every law holds; blind to that drift; one more pass over the points per sweep)."))
 		((int, maxSweeps, 1000, Attr::triggerPostLoad, "Largest number of NLGS sweeps per step, >= 1."))
 		((int, checkEvery, 1, Attr::triggerPostLoad, "NLGS: test convergence every checkEvery sweeps only (LMGC90 checks every 50), >= 1; 1: after every sweep."))

@@ -61,8 +61,10 @@ class ImpactSettings:
     Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
     velocities, or 'nlgs'), tol (both), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
-    laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations (Newton's iterations in a step, whether it solves every step or takes over the steps NLGS left, newton_after; default 100) and newton_rho (Newton's proximal step in units of each point's compliance; default 2000,
-    10⁴ until 2026-12-25: docs/benchmarks.md "Newton's proximal step"), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
+    laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations (Newton's iterations in a step, whether it solves every step or takes over the steps NLGS left, newton_after; default 100) and newton_rho (Newton's proximal step in units of each point's compliance; default 1000,
+    2000 and 10⁴ before: docs/benchmarks.md "Newton's proximal step"), newton_test_rho (the proximal step of the laws'
+    residual by which Newton accepts a step; default 1, NLGS's residual test; newton_rho's value is the rule before
+    2026-12-25, more lenient), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies, the even ones swept side by side, then the odd ones: 4 for two threads; results depend on
     it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), anderson_restart (>= 1: the growth of a sweep's measure over the last one that drops Anderson's memory,
@@ -128,7 +130,8 @@ class ImpactSettings:
     tol: float = 1e-4
     convergence: str = "velocityOrResidual"
     max_iterations: int = 100
-    newton_rho: float = 2e3
+    newton_rho: float = 1e3
+    newton_test_rho: float = 1.0
     max_sweeps: int = 3000
     warm_start: bool = True
     warm_start_order: int = 1
@@ -189,6 +192,7 @@ class ImpactSettings:
             raise ValueError("convergence = %r is invalid: must be one of %s" % (c.convergence, ", ".join(CONVERGENCE_MEASURES)))
         c.max_iterations = checks.integer("max_iterations", c.max_iterations, 1)
         c.newton_rho = checks.real("newton_rho", c.newton_rho, 0, 1e12, lo_open=True)
+        c.newton_test_rho = checks.real("newton_test_rho", c.newton_test_rho, 0, 1e12, lo_open=True)
         c.max_sweeps = checks.integer("max_sweeps", c.max_sweeps, 1)
         c.points_per_interface = checks.integer("points_per_interface", c.points_per_interface, 3)
         c.warm_start = checks.boolean("warm_start", c.warm_start)
@@ -282,7 +286,7 @@ def engines_for(settings):
     flight steps; what run() puts in O.engines, for scripts that build their own scene (several particles, say)."""
     s = settings
     return scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, convergence=s.convergence, max_sweeps=s.max_sweeps,
-                         maxIterations=s.max_iterations, newtonRho=s.newton_rho,
+                         maxIterations=s.max_iterations, newtonRho=s.newton_rho, newtonTestRho=s.newton_test_rho,
                          points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                          warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
                          andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,

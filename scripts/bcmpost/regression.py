@@ -23,6 +23,21 @@ BANDS = {
 COMPARED = tuple(BANDS)
 
 
+#: what makes two runs the same impact: its physics and their discretisation (solver knobs and end rules aside); a tight
+#: reference (data/tight_impacts.jsonl) is the same impact solved far tighter
+SAME_IMPACT = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "law", "failure",
+               "interface_points", "mu", "mu_plane", "en", "et", "dt", "theta", "points_per_interface", "shape", "landing")
+
+
+def same_impact(a, b):
+    return all(a.get(k) == b.get(k) for k in SAME_IMPACT)
+
+
+def tight_reference_of(run, references):
+    """The first of `references` that is the same impact as `run`, or None."""
+    return next((ref for ref in references if same_impact(ref, run)), None)
+
+
 def load_reference(path):
     with open(path) as f:
         return [json.loads(line) for line in f if line.strip()]

@@ -85,7 +85,7 @@ Settings tightNlgs()
 	return s;
 }
 
-// As tight as the Newton systems' conditioning allows (ρ = 10⁴ / W: about 10⁻¹¹).
+// Tight: the laws' residual at NLGS's scale (testRho 1) to 10⁻¹⁰.
 NewtonSettings tightNewton()
 {
 	NewtonSettings s;
@@ -457,6 +457,36 @@ TEST(Solvers, AProblemWrittenAndReadBackSolvesBitForBitAsTheOriginal)
 	EXPECT_EQ(old.points.size(), s.points.size());
 	std::remove(path.c_str());
 	EXPECT_THROW(readProblem(path), std::runtime_error); // gone: the error names the file
+}
+
+TEST(Solvers, NewtonAcceptsAStepByNlgsResidualTest)
+{
+	// A cell pulled off the ground faster than its cap of 0.5 can hold: the law wants r_n = -0.5 (the cell goes on at
+	// 0.5). A warm start 10⁻³ short of the cap lets it open at 0.501: the natural residual at ρ_α = testRho / W_nn is
+	// 10⁻³ / testRho, so a test at a large proximal step accepts that start, NLGS's (testRho = 1) does not.
+	for (double testRho : { 1e4, 1.0 }) {
+		std::vector<BodyDofs> bodies { ground(), cube(1, Vec3(0, 0, 1)) };
+		Point                 p = fixtures::verticalLink(0, 1);
+		p.tensionCap = p.shearCap = 0.5;
+		ASSERT_TRUE(computeDelassus(bodies, p));
+		p.r = Vec3(-0.499, 0, 0);
+		std::vector<Point> points { p };
+		NewtonSettings     set;
+		set.tolerance = 1e-5;
+		set.testRho   = testRho;
+		ProximalNewton solver;
+		const Report   rep = solver.solve(bodies, points, set);
+		EXPECT_TRUE(rep.converged) << "testRho " << testRho;
+		if (testRho > 1) {
+			EXPECT_EQ(rep.sweeps, 0) << "the warm start accepted";
+			EXPECT_NEAR(points[0].r[0], -0.499, 1e-15);
+		} else {
+			EXPECT_GT(rep.sweeps, 0);
+			EXPECT_NEAR(points[0].r[0], -0.5, 1e-9);
+			EXPECT_NEAR(bodies[1].v[2], 0.5, 1e-9);
+			EXPECT_LT(std::sqrt(squaredLawResidual(bodies, points, 1)), 1e-5);
+		}
+	}
 }
 
 TEST(Solvers, NewtonKeepsBlockedAxes)

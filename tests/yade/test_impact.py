@@ -11,7 +11,7 @@ from yade import O
 
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
 from bcmpost.quantities import failure_difference, in_surface_convention, validity
-from bcmpost.regression import inputs_of, load_reference, mismatches
+from bcmpost.regression import inputs_of, load_reference, mismatches, same_impact, tight_reference_of
 from test_bad_input import impact as impact_script
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
@@ -303,7 +303,8 @@ class Outputs(unittest.TestCase):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
                              (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
                              (dict(convergence="energy"), "convergence"), (dict(compression_passes=-1), "compression_passes"),
-                             (dict(guard_energy=-1e-3), "guard_energy"), (dict(guard_energy=2.0), "guard_energy")):
+                             (dict(guard_energy=-1e-3), "guard_energy"), (dict(guard_energy=2.0), "guard_energy"),
+                             (dict(newton_test_rho=0.0), "newton_test_rho")):
             with self.assertRaises(ValueError) as e:
                 ImpactSettings(**kwargs).checked()
             self.assertTrue(str(e.exception).startswith(name + " "), str(e.exception))
@@ -393,6 +394,24 @@ class Regression(unittest.TestCase):
         damaging = max(refs, key=lambda r: r["D_w"] if r["D_w"] < 0.9 else -1)
         inputs = dict(inputs_of(damaging), Cn=0.9 * damaging["Cn"])
         self.assertNotEqual(mismatches(damaging, run(ImpactSettings(**inputs), progress=None)), [])
+
+    def test_tight_references_are_the_default_impacts(self):
+        # data/tight_impacts.jsonl (bench_impact.py --tight) holds whole impacts solved at tol 1e-6: they stay the
+        # impacts the defaults run, or a change of the default physics would compare runs against other impacts
+        refs = load_reference(os.path.join(REPO, "data", "tight_impacts.jsonl"))
+        for ref in refs:
+            self.assertLessEqual(ref["tol"], 1e-6)
+            self.assertGreaterEqual(ref["max_sweeps"], 20000)
+            self.assertLess(ref["energy_closure_error"], 1e-9)
+        defaults = dict(vars(ImpactSettings().checked()))
+        main = tight_reference_of(defaults, refs)
+        self.assertIsNotNone(main, "no tight reference of the main job")
+        self.assertEqual((main["velocity"], main["seed"], main["cells"]), (6.0, 0, 100))
+        for ref in refs:
+            self.assertTrue(same_impact(dict(defaults, velocity=ref["velocity"], seed=ref["seed"]), ref),
+                            "tight reference %g m/s seed %d is not a default impact" % (ref["velocity"], ref["seed"]))
+        self.assertIsNone(tight_reference_of(dict(defaults, cells=101), refs))
+        self.assertIsNone(tight_reference_of(dict(defaults, Cn=0.9 * defaults["Cn"]), refs))
 
 
 if __name__ == "__main__":

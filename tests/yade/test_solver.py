@@ -862,7 +862,7 @@ class NewtonSolver(unittest.TestCase):
 
     def test_invalid_newton_settings_are_rejected_by_name(self):
         s = bcm.MoreauJeanSolver()
-        for name, value, text in (("newtonRho", 0.0, "(0, "), ("maxIterations", 0, "[1,"), ("solver", "cg", "'newton' or 'nlgs'")):
+        for name, value, text in (("newtonRho", 0.0, "(0, "), ("newtonTestRho", -1.0, "(0, "), ("maxIterations", 0, "[1,"), ("solver", "cg", "'newton' or 'nlgs'")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
