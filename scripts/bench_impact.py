@@ -39,6 +39,8 @@ CONFIGS = {
     "rho2000": ({"newton_rho": 2e3}, "Newton's proximal step newton_rho = 2000 instead of 1000"),
     "rho500": ({"newton_rho": 500}, "Newton's proximal step newton_rho = 500 instead of 1000"),
     "lenienttest": ({"newton_rho": 2e3, "newton_test_rho": 2e3}, "Newton's proximal step 2000 and its acceptance test at that step, not at NLGS's (the rule until 2026-12-25)"),
+    "tol1e-3": ({"tol": 1e-3}, "solver tolerance 1e-3 instead of 1e-4"),
+    "tol1e-5": ({"tol": 1e-5}, "solver tolerance 1e-5 instead of 1e-4"),
     "guardall": ({"guard_energy": 0.0}, "every fragment's predicted contacts hold the end, however slow (the rule until 2026-12-25)"),
     "noflightend": ({"flight_end": False}, "no end in free flight: only the quiet window ends a run (the rule until 2026-12-25)"),
     "noguard": ({"end_guard": False}, "a quiet end without predicting the fragments' motion over the next window (the default until 2026-12-24)"),

@@ -393,7 +393,8 @@ namespace {
 	// Newton's last impulses (admissible: projections), or from the impulses Newton started from if those are not
 	// finite; NLGS's report in `nlgs`.  Returns whether NLGS solved the step.  Newton's last iterate, though its residual
 	// may be above the one it started from, is the better start: over the 117 hand-overs of fifteen 1–10 m/s impacts,
-	// replayed, NLGS then solved 113 instead of 99 (docs/benchmarks.md, "Newton's proximal step, and what its test accepts").
+	// replayed with ρ = 2000, NLGS then finished 109 instead of 99 (docs/benchmarks.md, "Newton's proximal step, and what
+	// its test accepts").
 	bool newtonElseNlgs(std::vector<BodyDofs>& dofs, std::vector<Point>& points, const bcm::solver::Settings& set, const bcm::solver::NewtonSettings& ns,
 	                    std::shared_ptr<bcm::solver::ProximalNewton>& newton, bcm::solver::Report& newtonReport, bcm::solver::Report& nlgs, Real& newtonSeconds)
 	{
