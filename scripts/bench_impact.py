@@ -125,6 +125,11 @@ def tight_references(path):
         parser.error("--tight %s: cannot be read as JSON lines of impact results (%s)" % (path, e))
 
 
+def percent_off(run_, base, key):
+    """run_[key] relative to base[key] in percent (0 where base[key] is 0)."""
+    return 100 * (run_[key] / base[key] - 1) if base[key] else 0.0
+
+
 def case_table():
     """Every configuration once per case; differences from the first configuration on the same case."""
     seeds = args.seeds or [overrides.get("seed", ImpactSettings().seed)]
@@ -143,13 +148,13 @@ def case_table():
                 total[config][0] += r["wall_time_s"]
                 total[config][1] += r["sweeps_total"]
                 total[config][2] += r["unconverged_steps"]
-                rel = lambda key: 100 * (r[key] / first[key] - 1) if first[key] else 0.0
+                rel = lambda key: percent_off(r, first, key)
                 print("%5g %4d %-14s %8.1f %6d %9.1f %6d %7.4f %7.4f %7.4f %4d   %+.2f %%, %+.2f %%, %+.2f %%, %+d"
                       % (v, seed, config, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"], r["unconverged_steps"],
                          r["D_w"], r["eta"], r["e_k2"], r["N_f"], rel("D_w"), rel("eta"), rel("e_k2"), r["N_f"] - first["N_f"]))
                 tight = tight_reference_of(r, references) if references else None
                 if tight:
-                    off = lambda key: 100 * (r[key] / tight[key] - 1) if tight[key] else 0.0
+                    off = lambda key: percent_off(r, tight, key)
                     errors[config].append((abs(off("D_w")), abs(off("e_k2")), abs(r["N_f"] - tight["N_f"])))
                     print("%5s %4s %-14s against the tight reference (tol %g, %d steps): D_w %+.2f %%, e_k2 %+.2f %%, N_f %+d"
                           % ("", "", "", tight["tol"], tight["steps"], off("D_w"), off("e_k2"), r["N_f"] - tight["N_f"]))
