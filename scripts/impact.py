@@ -55,6 +55,10 @@ add("--convergence", default=D.convergence, choices=CONVERGENCE_MEASURES,
 add("--max-iterations", type=int, default=D.max_iterations, help="Newton iterations per step (--solver newton, or a step NLGS handed over: --newton-after) before NLGS takes the step (back) over (default %(default)s)")
 add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal step, in units of each point's compliance (default %(default)s)")
 add("--newton-test-rho", type=float, default=D.newton_test_rho, help="the proximal step, in units of each point's compliance, of the laws' residual by which Newton accepts a step: 1 is NLGS's residual test, larger is more lenient (default %(default)s)")
+add("--impact-tol", type=float, default=D.impact_tol,
+    help="solver tolerance, at most --tol, over the impact's first --impact-steps steps, where the solver's error sets the "
+         "fragments' paths: 1e-6 gives the tight reference's D_w on the main job at 1.5x its time (default: --tol)")
+add("--impact-steps", type=int, default=D.impact_steps, help="steps from the first contact solved to --impact-tol (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
 add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")
 add("--warm-start-order", type=int, default=D.warm_start_order, choices=(1, 2),
@@ -157,7 +161,7 @@ settings = ImpactSettings(
     young=args.young, Cn=args.Cn, Ct=args.Ct if args.psi is None else args.psi * args.Cn,
     Gfn=Gf if args.Gfn is None else args.Gfn, Gft=Gf if args.Gft is None else args.Gft,
     law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
-    en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, convergence=args.convergence,
+    en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, impact_tol=args.impact_tol, impact_steps=args.impact_steps, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, newton_test_rho=args.newton_test_rho, max_sweeps=args.max_sweeps,
     warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_wake_restarts=args.rigid_wake_restarts, rigid_intact=args.rigid_intact, independent_parts=args.independent_parts, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
     check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol, newton_after=args.newton_after, delassus_every=args.delassus_every,

@@ -60,7 +60,9 @@ class ImpactSettings:
     BondedCellMat.failure); interface_points ('ellipse' or 'vertices': where an interface's points go,
     Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
-    velocities, or 'nlgs'), tol (both), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
+    velocities, or 'nlgs'), tol (both), impact_tol and impact_steps (None: tol; else the tolerance, at most tol, of the impact's
+    first impact_steps steps, default 20, where the solver's error sets the fragments' paths: docs/speed_vs_error.md, "The
+    impact's first steps"; a step solved to tol but not to impact_tol counts as impact_steps_short, not as unconverged), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
     laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations (Newton's iterations in a step, whether it solves every step or takes over the steps NLGS left, newton_after; default 100) and newton_rho (Newton's proximal step in units of each point's compliance; default 1000,
     2000 and 10⁴ before: docs/benchmarks.md "Newton's proximal step"), newton_test_rho (the proximal step of the laws'
     residual by which Newton accepts a step; default 1, NLGS's residual test; newton_rho's value is the rule before
@@ -128,6 +130,8 @@ class ImpactSettings:
     theta: float = 0.5
     solver: str = "nlgs"
     tol: float = 1e-4
+    impact_tol: float = None
+    impact_steps: int = 20
     convergence: str = "velocityOrResidual"
     max_iterations: int = 100
     newton_rho: float = 1e3
@@ -188,6 +192,11 @@ class ImpactSettings:
         if c.solver not in ("newton", "nlgs"):
             raise ValueError("solver = %r is invalid: must be 'newton' or 'nlgs'" % (c.solver,))
         c.tol = checks.positive("tol", c.tol)
+        c.impact_tol = c.tol if c.impact_tol is None else checks.positive("impact_tol", c.impact_tol)
+        if c.impact_tol > c.tol:
+            raise ValueError("impact_tol = %g is invalid: must be in (0, tol = %g] (the impact's first steps are solved at "
+                             "least as tightly as the others)" % (c.impact_tol, c.tol))
+        c.impact_steps = checks.integer("impact_steps", c.impact_steps, 0)
         if c.convergence not in CONVERGENCE_MEASURES:
             raise ValueError("convergence = %r is invalid: must be one of %s" % (c.convergence, ", ".join(CONVERGENCE_MEASURES)))
         c.max_iterations = checks.integer("max_iterations", c.max_iterations, 1)
@@ -353,13 +362,18 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     say = _Progress(progress)
     end = "time limit"
     steps = 0
+    short_of_impact_tol = 0
     t = 0.0
     first_iter = O.iter  # the scene's iteration counter during the impact's first step
     stepper = O.engines[0] if isinstance(O.engines[0], FlightTimeStepper) else None
     while t < t_end - 0.5 * s.dt:
         if stepper and t + stepper.flightSteps * s.dt > t_end + 0.5 * s.dt:
             stepper.flightSteps = 1  # the last steps end at t_end, not past it
+        tightened = steps < s.impact_steps and s.impact_tol < s.tol
+        solver.tolerance = s.impact_tol if tightened else s.tol
         O.step()
+        if tightened and not solver.converged and solver.residual <= s.tol:
+            short_of_impact_tol += 1  # solved to tol, not to impact_tol: not a step the run's tolerance missed
         steps += 1
         t += O.dt  # the step's length: the stepper sets it at the start of a step, the solver may shorten it
         # the area also grows when single points fail; with flight_end a fragment in flight takes no part in the exchange
@@ -401,9 +415,10 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     elif end not in ("quiet", "flight"):
         sys.stderr.write("impact: WARNING: the impact was still going on at max_time = %g s (%d steps); W_k_plus is "
                          "measured then\n" % (s.max_time, steps))
-    if solver.unconvergedSteps:
+    unconverged = solver.unconvergedSteps - short_of_impact_tol
+    if unconverged:
         sys.stderr.write("impact: WARNING: NLGS stopped at max_sweeps = %d above tol = %g in %d of %d steps: the results "
-                         "carry solver error (raise --max-sweeps or --tol)\n" % (s.max_sweeps, s.tol, solver.unconvergedSteps, steps))
+                         "carry solver error (raise --max-sweeps or --tol)\n" % (s.max_sweeps, s.tol, unconverged, steps))
 
     if vtk and steps % vtk_every:
         vtk.write()
@@ -475,7 +490,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "cg_iterations_total": solver.totalLinearIterations,
         "point_updates_total": solver.totalUpdates,
         "newton_updates_total": solver.newtonUpdates,
-        "unconverged_steps": solver.unconvergedSteps,
+        "unconverged_steps": unconverged,
+        "impact_steps_short": short_of_impact_tol,
         "rigid_cells": solver.rigidCells,
         "rigid_checks": solver.rigidChecks,
         "rigid_refused": solver.rigidRefused,

@@ -299,6 +299,23 @@ class Outputs(unittest.TestCase):
         self.assertGreaterEqual(r["end_guard_holds"], 1)
         self.assertLess(r["energy_closure_error"], 1e-9)
 
+    def test_the_impacts_first_steps_can_be_solved_tighter_without_counting_as_unconverged(self):
+        default = run(ImpactSettings(velocity=6.0, end_time=2e-6, **SMALL), progress=None)
+        self.assertEqual((default["impact_tol"], default["impact_steps_short"]), (default["tol"], 0))
+        # 1e-9 is out of reach in 300 sweeps: those steps end between it and tol
+        tight = run(ImpactSettings(velocity=6.0, end_time=2e-6, impact_tol=1e-9, impact_steps=4, max_sweeps=300, **SMALL), progress=None)
+        solver = O.engines[-1]
+        self.assertEqual(solver.tolerance, 1e-4)  # the steps after the impact's first four are solved to tol again
+        self.assertGreater(tight["sweeps_total"], default["sweeps_total"])
+        self.assertGreaterEqual(tight["impact_steps_short"], 1)
+        self.assertLessEqual(tight["impact_steps_short"], 4)
+        self.assertEqual(tight["unconverged_steps"], solver.unconvergedSteps - tight["impact_steps_short"])
+        self.assertLess(tight["energy_closure_error"], 1e-9)
+        for kwargs in (dict(impact_tol=1e-3), dict(impact_tol=0.0), dict(impact_steps=-1)):
+            with self.assertRaises(ValueError) as e:
+                ImpactSettings(**kwargs).checked()
+            self.assertTrue(str(e.exception).startswith(next(iter(kwargs)) + " "), str(e.exception))
+
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
                              (dict(dt=0.0), "dt"), (dict(cells=0), "cells"), (dict(Cn=float("nan")), "Cn"),
