@@ -44,6 +44,8 @@ CONFIGS = {
     "impact10": ({"impact_tol": 1e-6, "impact_steps": 10}, "the impact's first 10 steps solved to tol 1e-6"),
     "impact20": ({"impact_tol": 1e-6, "impact_steps": 20}, "the impact's first 20 steps solved to tol 1e-6"),
     "impact10e5": ({"impact_tol": 1e-5, "impact_steps": 10}, "the impact's first 10 steps solved to tol 1e-5"),
+    "impact10t3": ({"impact_tol": 3e-6, "impact_steps": 10}, "the impact's first 10 steps solved to tol 3e-6"),
+    "impact20t3": ({"impact_tol": 3e-6, "impact_steps": 20}, "the impact's first 20 steps solved to tol 3e-6"),
     "guardall": ({"guard_energy": 0.0}, "every fragment's predicted contacts hold the end, however slow (the rule until 2026-12-25)"),
     "noflightend": ({"flight_end": False}, "no end in free flight: only the quiet window ends a run (the rule until 2026-12-25)"),
     "noguard": ({"end_guard": False}, "a quiet end without predicting the fragments' motion over the next window (the default until 2026-12-24)"),

@@ -343,6 +343,9 @@ class Script(unittest.TestCase):
         p = impact_script("--max-sweeps", "0")
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("--max-sweeps", p.stderr)
+        p = impact_script("--impact-tol", "1e-3")  # looser than --tol
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("--impact-tol", p.stderr)
         p = impact_script("--out", "/nonexistent/folder/r.json")
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("cannot write", p.stderr)
