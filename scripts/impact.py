@@ -57,7 +57,7 @@ add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal st
 add("--newton-test-rho", type=float, default=D.newton_test_rho, help="the proximal step, in units of each point's compliance, of the laws' residual by which Newton accepts a step: 1 is NLGS's residual test, larger is more lenient (default %(default)s)")
 add("--impact-tol", type=float, default=D.impact_tol,
     help="solver tolerance, at most --tol, over the impact's first --impact-steps steps, where the solver's error sets the "
-         "fragments' paths: 1e-6 gives the tight reference's D_w on the main job at 1.5x its time (default: --tol)")
+         "fragments' paths: 3e-6 gives the tight reference's D_w on the main job at 1.45x its time (default: --tol)")
 add("--impact-steps", type=int, default=D.impact_steps, help="steps from the first contact solved to --impact-tol (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
 add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")

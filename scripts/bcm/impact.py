@@ -370,7 +370,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         if stepper and t + stepper.flightSteps * s.dt > t_end + 0.5 * s.dt:
             stepper.flightSteps = 1  # the last steps end at t_end, not past it
         tightened = steps < s.impact_steps and s.impact_tol < s.tol
-        solver.tolerance = s.impact_tol if tightened else s.tol
+        if s.impact_tol < s.tol:
+            solver.tolerance = s.impact_tol if tightened else s.tol
         O.step()
         if tightened and not solver.converged and solver.residual <= s.tol:
             short_of_impact_tol += 1  # solved to tol, not to impact_tol: not a step the run's tolerance missed
