@@ -19,7 +19,7 @@ Runs are appended to DIR/runs.jsonl as they finish (resumable: the same command 
 DIR gets work-precision plots per quantity (error vs wall time, Pareto front, defaults marked), the δt
 plot against the normalised stress C_n s^T δt/(m v), and the tables pareto.csv / pareto.md /
 knobs.csv / dt.csv, and recommendation.md (the cheapest settings within 1 % of the reference on D_w
-and η, with energy closure ≤ 1e-9).
+and η, with energy closure ≤ 1e-9, failing the reference's interfaces to within 1 % of them).
 """
 import argparse
 import collections
@@ -108,6 +108,7 @@ def summarise(runs):
         # D_w's error in interfaces: how many failed in one run and not in the other (runs before 2026-12-18 lack it)
         if "failed_interfaces" in r and "failed_interfaces" in ref:
             errors["interfaces"] = sum(len(d) for d in failure_difference(r, ref))
+            errors["interfaces_fraction"] = errors["interfaces"] / max(1, len(ref["failed_interfaces"]))
         groups.setdefault((case, knob, value), []).append((r, errors))
     for (case, knob, value), members in groups.items():
         row = {"case": case, "knob": knob, "value": value, "seeds": len(members),
@@ -119,6 +120,9 @@ def summarise(runs):
             row["err_" + q] = float(np.mean([e[q] for _, e in members]))
         differing = [e["interfaces"] for _, e in members if "interfaces" in e]
         row["interfaces_differing"] = float(np.mean(differing)) if len(differing) == len(members) else float("nan")
+        # the same, as a fraction of the interfaces the reference failed
+        row["interfaces_differing_fraction"] = (float(np.mean([e["interfaces_fraction"] for _, e in members]))
+                                                if len(differing) == len(members) else float("nan"))
         rows.append(row)
     return rows
 
@@ -237,12 +241,16 @@ def window_report(rows, out):
 
 
 def recommend(rows, out):
-    """The cheapest setting within 1 % on D_w and η in every case (mean error over seeds), closure <= 1e-9."""
+    """The cheapest setting within 1 % on D_w and η in every case (mean error over seeds), closure <= 1e-9, whose runs
+    also fail the reference's interfaces to within 1 % of them (where the runs list them): a D_w within 1 % reached by
+    failing some interfaces the reference does not and missing others is not the reference's fracture."""
     lines = ["# Recommended numerical settings", "",
              "Cheapest measured setting (knobs varied one at a time from the defaults) whose mean error over seeds",
-             "against the reference is <= 1 % on D_w and on eta in every case, with energy closure <= 1e-9;",
-             "total wall time over the cases. Errors on e_k2 and N_f are shown for information, and D_w's error in",
-             "interfaces: how many failed in a run and not in its reference or the reverse (mean over seeds).", "",
+             "against the reference is <= 1 % on D_w and on eta in every case, with energy closure <= 1e-9, and whose",
+             "runs differ from the reference by at most 1 % of the interfaces it failed (failed in one and not in the",
+             "other, mean over seeds): the same fracture, not compensating errors; total wall time over the cases.",
+             "Errors on e_k2 and N_f are shown for information, and D_w's error in interfaces (worst case's mean over",
+             "seeds).", "",
              "| knob | value | wall [s] (all cases) | worst D_w error | worst eta error | worst e_k2 error | worst N_f error | interfaces differing | ok |",
              "|---|---|---:|---:|---:|---:|---:|---:|---|"]
     cases = sorted({r["case"] for r in rows})
@@ -256,7 +264,10 @@ def recommend(rows, out):
         worst = {q: max(by_case[c]["err_" + q] for c in cases) for q in QUANTITIES}
         differing = [by_case[c]["interfaces_differing"] for c in cases]  # NaN where a case's runs lack the lists
         worst["interfaces"] = float("nan") if any(math.isnan(d) for d in differing) else max(differing)
-        ok = worst["D_w"] <= 0.01 and worst["eta"] <= 0.01 and max(by_case[c]["closure"] for c in cases) <= 1e-9
+        fractions = [by_case[c].get("interfaces_differing_fraction", float("nan")) for c in cases]
+        same_fracture = any(math.isnan(f) for f in fractions) or max(fractions) <= 0.01  # unknown for runs without the lists
+        ok = (worst["D_w"] <= 0.01 and worst["eta"] <= 0.01 and max(by_case[c]["closure"] for c in cases) <= 1e-9
+              and same_fracture)
         table.append((sum(by_case[c]["wall_s"] for c in cases), knob, value, worst, ok))
     table.sort(key=lambda t: t[0])
     for wall, knob, value, worst, ok in table:
