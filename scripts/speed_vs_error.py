@@ -264,7 +264,7 @@ def recommend(rows, out):
         worst = {q: max(by_case[c]["err_" + q] for c in cases) for q in QUANTITIES}
         differing = [by_case[c]["interfaces_differing"] for c in cases]  # NaN where a case's runs lack the lists
         worst["interfaces"] = float("nan") if any(math.isnan(d) for d in differing) else max(differing)
-        fractions = [by_case[c].get("interfaces_differing_fraction", float("nan")) for c in cases]
+        fractions = [by_case[c]["interfaces_differing_fraction"] for c in cases]
         same_fracture = any(math.isnan(f) for f in fractions) or max(fractions) <= 0.01  # unknown for runs without the lists
         ok = (worst["D_w"] <= 0.01 and worst["eta"] <= 0.01 and max(by_case[c]["closure"] for c in cases) <= 1e-9
               and same_fracture)
