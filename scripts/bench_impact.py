@@ -25,7 +25,10 @@ from bcmpost.regression import load_reference, tight_reference_of
 
 #: what is compared: name -> (ImpactSettings overrides, description)
 CONFIGS = {
-    "new": ({}, "the defaults"),
+    "new": ({}, "the defaults (run with yade -j2: 4 domains on 2 threads, else 1 domain)"),
+    "untightened": ({"impact_tol": 1e-4, "domains": 1, "threads": 1},
+                    "the defaults until 2026-12-25: every step to tol 1e-4, one domain, one thread"),
+    "threads1": ({"threads": 1}, "the defaults on one thread (one domain), as a campaign runs each impact"),
     "extrapolated": ({"warm_start_order": 2}, "warm start extrapolated from the last two steps on intact points"),
     "domains4": ({"domains": 4, "threads": 1}, "the defaults with 4 domains (slabs: even ones side by side, then odd ones), on 1 thread"),
     "threads2": ({"domains": 4, "threads": 2}, "the defaults with 4 domains, on 2 threads (the same results as on 1)"),
@@ -46,6 +49,10 @@ CONFIGS = {
     "impact10e5": ({"impact_tol": 1e-5, "impact_steps": 10}, "the impact's first 10 steps solved to tol 1e-5"),
     "impact10t3": ({"impact_tol": 3e-6, "impact_steps": 10}, "the impact's first 10 steps solved to tol 3e-6"),
     "impact20t3": ({"impact_tol": 3e-6, "impact_steps": 20}, "the impact's first 20 steps solved to tol 3e-6"),
+    "impact10t3threads2": ({"impact_tol": 3e-6, "impact_steps": 10, "domains": 4, "threads": 2},
+                           "the impact's first 10 steps solved to tol 3e-6 on one domain, the others on 4 domains and 2 threads"),
+    "impact20t3threads2": ({"impact_tol": 3e-6, "impact_steps": 20, "domains": 4, "threads": 2},
+                           "the impact's first 20 steps solved to tol 3e-6 on one domain, the others on 4 domains and 2 threads"),
     "guardall": ({"guard_energy": 0.0}, "every fragment's predicted contacts hold the end, however slow (the rule until 2026-12-25)"),
     "noflightend": ({"flight_end": False}, "no end in free flight: only the quiet window ends a run (the rule until 2026-12-25)"),
     "noguard": ({"end_guard": False}, "a quiet end without predicting the fragments' motion over the next window (the default until 2026-12-24)"),

@@ -57,16 +57,16 @@ add("--newton-rho", type=float, default=D.newton_rho, help="Newton's proximal st
 add("--newton-test-rho", type=float, default=D.newton_test_rho, help="the proximal step, in units of each point's compliance, of the laws' residual by which Newton accepts a step: 1 is NLGS's residual test, larger is more lenient (default %(default)s)")
 add("--impact-tol", type=float, default=D.impact_tol,
     help="solver tolerance, at most --tol, over the impact's first --impact-steps steps, where the solver's error sets the "
-         "fragments' paths: 3e-6 gives the tight reference's D_w on the main job at 1.45x its time (default: --tol)")
-add("--impact-steps", type=int, default=D.impact_steps, help="steps from the first contact solved to --impact-tol (default %(default)s)")
+         "fragments' paths: there the main job takes the tight reference's D_w (default: 3e-6, or --tol if smaller)")
+add("--impact-steps", type=int, default=D.impact_steps, help="steps from the first contact solved to --impact-tol, on one domain (default %(default)s)")
 add("--max-sweeps", type=int, default=D.max_sweeps, help="NLGS sweep limit per step (default %(default)s)")
 add("--no-warm-start", dest="warm_start", action="store_false", help="start every step's NLGS from zero impulses")
 add("--warm-start-order", type=int, default=D.warm_start_order, choices=(1, 2),
     help="warm start from the last step's impulses (1) or extrapolated from the last two steps (2) (default %(default)s)")
 add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "random"), help="NLGS sweep order (default %(default)s)")
 add("--domains", type=int, default=D.domains,
-    help="NLGS: bodies split into this many slabs, the even ones swept side by side, then the odd ones; 4 for two "
-         "threads (results depend on it, not on threads) (default %(default)s)")
+    help="NLGS: bodies split into this many slabs, the even ones swept side by side, then the odd ones (results depend "
+         "on it, not on threads) (default: 4 on two threads or more, yade -j2, else 1)")
 add("--threads", type=int, default=D.threads, help="threads solving the domains; 0: yade -jN (default %(default)s)")
 add("--rigid-after", type=float, default=D.rigid_after,
     help="a fragment whose cells saw no failure for this long [s], or none since the impact, moves as one rigid body (default: never; counted in "

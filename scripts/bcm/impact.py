@@ -40,6 +40,26 @@ NEWTON_AFTER = 1000
 #: (MoreauJeanSolver.delassusEvery; 1: computed every step); see docs/benchmarks.md, "Delassus blocks kept between steps"
 DELASSUS_EVERY = 100
 
+#: impact_tol's and impact_steps' defaults: the impact's first 10 steps solved to 3·10⁻⁶ (at most tol). The main job's
+#: -4.4 % in D_w at tol 10⁻⁴ was one interface whose fate those steps set; so solved, it fails as in the tight run
+#: (fifteen impacts at 1–10 m/s: mean |error| D_w 1.19 % and e_k² 1.66 % against 1.43 % and 1.88 %, 1.25x the time;
+#: docs/speed_vs_error.md, "The impact's first steps")
+IMPACT_TOL = 3e-6
+IMPACT_STEPS = 10
+
+#: domains' default with two threads or more (yade -j2): slabs swept side by side; on one thread one domain, since slabs
+#: swept one after the other cost more than one (docs/benchmarks.md, "Tight first steps on two threads")
+DOMAINS_ON_THREADS = 4
+
+
+def yade_threads():
+    """The threads YADE was started with (yade -jN; 1 without)."""
+    try:
+        from yade import runtime
+        return max(1, int(runtime.opts.threads or 1))
+    except (ImportError, AttributeError, TypeError, ValueError):
+        return 1
+
 #: an intact interface whose peak work came within this fraction of its fracture energy is "marginal" (marginal_interfaces,
 #: D_w_marginal): the default impact's D_w differs from a tight reference's by one interface that peaked at 0.968
 MARGINAL = 0.05
@@ -60,15 +80,16 @@ class ImpactSettings:
     BondedCellMat.failure); interface_points ('ellipse' or 'vertices': where an interface's points go,
     Ig2_Polyhedra_Polyhedra_CellContactGeom.pointPlacement); mu (cell-cell), mu_plane;
     en, et (every contact); dt [s] (None: collision_duration); theta (of the position update); solver ('newton': proximal Newton in body
-    velocities, or 'nlgs'), tol (both), impact_tol and impact_steps (None: tol; else the tolerance, at most tol, of the impact's
-    first impact_steps steps, default 20, where the solver's error sets the fragments' paths: docs/speed_vs_error.md, "The
+    velocities, or 'nlgs'), tol (both), impact_tol and impact_steps (the tolerance, at most tol, of the impact's
+    first impact_steps steps; None: IMPACT_TOL = 3e-6 or tol if smaller; impact_steps default IMPACT_STEPS = 10; where the solver's error sets the fragments' paths: docs/speed_vs_error.md, "The
     impact's first steps"; a step solved to tol but not to impact_tol counts as impact_steps_short, not as unconverged), convergence (nlgs: 'velocity', the corrections a sweep still made, 'residual', the
     laws' natural residual after it, 'velocityOrResidual', either; MoreauJeanSolver.convergence), max_iterations (Newton's iterations in a step, whether it solves every step or takes over the steps NLGS left, newton_after; default 100) and newton_rho (Newton's proximal step in units of each point's compliance; default 1000,
     2000 and 10⁴ before: docs/benchmarks.md "Newton's proximal step"), newton_test_rho (the proximal step of the laws'
     residual by which Newton accepts a step; default 1, NLGS's residual test; newton_rho's value is the rule before
     2026-12-25, more lenient), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
-    sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies, the even ones swept side by side, then the odd ones: 4 for two threads; results depend on
-    it) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
+    sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies, the even ones swept side by side, then the odd ones; results depend on
+    it; None: DOMAINS_ON_THREADS = 4 on two threads or more, else 1; the impact's first impact_steps steps, if tightened,
+    on one) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), anderson_restart (>= 1: the growth of a sweep's measure over the last one that drops Anderson's memory,
     MoreauJeanSolver.andersonRestart), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
     carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), velocity_floor [m/s] (None:
@@ -131,7 +152,7 @@ class ImpactSettings:
     solver: str = "nlgs"
     tol: float = 1e-4
     impact_tol: float = None
-    impact_steps: int = 20
+    impact_steps: int = IMPACT_STEPS
     convergence: str = "velocityOrResidual"
     max_iterations: int = 100
     newton_rho: float = 1e3
@@ -140,7 +161,7 @@ class ImpactSettings:
     warm_start: bool = True
     warm_start_order: int = 1
     sweep_order: str = "forward"
-    domains: int = 1
+    domains: int = None
     threads: int = 0
     relaxation: float = 1.0
     anderson: int = 6
@@ -192,7 +213,7 @@ class ImpactSettings:
         if c.solver not in ("newton", "nlgs"):
             raise ValueError("solver = %r is invalid: must be 'newton' or 'nlgs'" % (c.solver,))
         c.tol = checks.positive("tol", c.tol)
-        c.impact_tol = c.tol if c.impact_tol is None else checks.positive("impact_tol", c.impact_tol)
+        c.impact_tol = min(IMPACT_TOL, c.tol) if c.impact_tol is None else checks.positive("impact_tol", c.impact_tol)
         if c.impact_tol > c.tol:
             raise ValueError("impact_tol = %g is invalid: must be in (0, tol = %g] (the impact's first steps are solved at "
                              "least as tightly as the others)" % (c.impact_tol, c.tol))
@@ -208,7 +229,6 @@ class ImpactSettings:
         c.warm_start_order = checks.integer("warm_start_order", c.warm_start_order, 1, 2)
         if c.sweep_order not in ("forward", "alternating", "random"):
             raise ValueError("sweep_order = %r is invalid: must be 'forward', 'alternating' or 'random'" % (c.sweep_order,))
-        c.domains = checks.integer("domains", c.domains, 1, 1024)
         if c.rigid_after is not None:
             c.rigid_after = checks.non_negative("rigid_after", c.rigid_after)
         c.rigid_wake_speed = 0.01 * c.velocity if c.rigid_wake_speed is None else checks.non_negative("rigid_wake_speed", c.rigid_wake_speed)
@@ -221,6 +241,9 @@ class ImpactSettings:
         c.flight_steps = checks.integer("flight_steps", c.flight_steps, 1, 10**6)
         c.flight_sweeps = checks.integer("flight_sweeps", c.flight_sweeps, 0)
         c.threads = checks.integer("threads", c.threads, 0, 1024)
+        if c.domains is None:
+            c.domains = DOMAINS_ON_THREADS if (c.threads or yade_threads()) >= 2 else 1
+        c.domains = checks.integer("domains", c.domains, 1, 1024)
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
         c.anderson_restart = checks.real("anderson_restart", c.anderson_restart, 1)
@@ -372,6 +395,10 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         tightened = steps < s.impact_steps and s.impact_tol < s.tol
         if s.impact_tol < s.tol:
             solver.tolerance = s.impact_tol if tightened else s.tol
+            if s.domains > 1:
+                # slabs slow a tight solve: on 4 domains the main job's first 10 steps at 3e-6 cost 2.3 s more than at
+                # tol, on one domain 0.8 s (docs/benchmarks.md, "Tight first steps on two threads")
+                solver.domains = 1 if tightened else s.domains
         O.step()
         if tightened and not solver.converged and solver.residual <= s.tol:
             short_of_impact_tol += 1  # solved to tol, not to impact_tol: not a step the run's tolerance missed

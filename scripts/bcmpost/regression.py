@@ -4,7 +4,7 @@ import math
 
 #: the inputs that define a reference run (the rest of a line is its outputs)
 REFERENCE_INPUTS = ("velocity", "cells", "seed", "diameter", "density", "young", "Cn", "Ct", "Gfn", "Gft", "law", "failure",
-                    "interface_points", "mu", "mu_plane", "en", "et", "dt", "theta", "tol", "max_sweeps", "warm_start", "warm_start_order",
+                    "interface_points", "mu", "mu_plane", "en", "et", "dt", "theta", "tol", "impact_tol", "impact_steps", "max_sweeps", "warm_start", "warm_start_order",
                     "sweep_order", "domains", "relaxation", "anderson", "check_every", "rigid_after", "rigid_wake_speed", "rigid_wake_restarts", "rigid_intact", "end_guard", "guard_energy", "flight_end", "flight_steps", "flight_sweeps",
                     "points_per_interface", "quiet", "window", "max_time", "shape")
 #: outputs compared, and how far they may move.  The impacts are chaotic at round-off level: the same build gives

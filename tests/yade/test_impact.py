@@ -300,8 +300,11 @@ class Outputs(unittest.TestCase):
         self.assertLess(r["energy_closure_error"], 1e-9)
 
     def test_the_impacts_first_steps_can_be_solved_tighter_without_counting_as_unconverged(self):
-        default = run(ImpactSettings(velocity=6.0, end_time=2e-6, **SMALL), progress=None)
+        default = run(ImpactSettings(velocity=6.0, end_time=2e-6, impact_tol=1e-4, **SMALL), progress=None)
         self.assertEqual((default["impact_tol"], default["impact_steps_short"]), (default["tol"], 0))
+        # the defaults: the first 10 steps at 3e-6, or at tol if that is tighter
+        self.assertEqual((ImpactSettings().checked().impact_tol, ImpactSettings().checked().impact_steps), (3e-6, 10))
+        self.assertEqual(ImpactSettings(tol=1e-6).checked().impact_tol, 1e-6)
         # 1e-9 is out of reach in 300 sweeps: those steps end between it and tol
         tight = run(ImpactSettings(velocity=6.0, end_time=2e-6, impact_tol=1e-9, impact_steps=4, max_sweeps=300, **SMALL), progress=None)
         solver = O.engines[-1]
@@ -315,6 +318,28 @@ class Outputs(unittest.TestCase):
             with self.assertRaises(ValueError) as e:
                 ImpactSettings(**kwargs).checked()
             self.assertTrue(str(e.exception).startswith(next(iter(kwargs)) + " "), str(e.exception))
+
+    def test_domains_default_to_four_on_two_threads_and_one_on_one(self):
+        # this suite runs in YADE without -j: one thread
+        self.assertEqual(ImpactSettings().checked().domains, 1)
+        self.assertEqual(ImpactSettings(threads=2).checked().domains, 4)
+        self.assertEqual(ImpactSettings(threads=2, domains=2).checked().domains, 2)
+        with self.assertRaises(ValueError) as e:
+            ImpactSettings(domains=0).checked()
+        self.assertTrue(str(e.exception).startswith("domains "), str(e.exception))
+
+    def test_tightened_first_steps_are_solved_on_one_domain(self):
+        dt = ImpactSettings(**SMALL).checked().dt
+        def first(steps, domains):
+            return run(ImpactSettings(velocity=6.0, end_time=steps * dt, impact_steps=2, domains=domains, threads=1, **SMALL),
+                       progress=None)
+        one, four = first(2, 1), first(2, 4)
+        self.assertEqual(four["steps"], 2)
+        self.assertEqual((four["sweeps_total"], four["W_k_plus"]), (one["sweeps_total"], one["W_k_plus"]))
+        later_one, later_four = first(4, 1), first(4, 4)
+        self.assertEqual(O.engines[-1].domains, 4)  # the steps after them on the run's domains
+        self.assertNotEqual(later_four["sweeps_total"], later_one["sweeps_total"])
+        self.assertLess(later_four["energy_closure_error"], 1e-9)
 
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
