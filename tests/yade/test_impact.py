@@ -104,9 +104,10 @@ class Outputs(unittest.TestCase):
     def test_the_velocity_floor_follows_the_impact_velocity_and_can_be_set(self):
         r = small_impact(6.0)
         self.assertEqual(r["velocity_floor"], 0.1 * 6.0)
-        # over the impact's first 11 steps (whole impacts take other paths, whose sweeps differ by more than this)
-        default = run(ImpactSettings(velocity=6.0, end_time=2e-6, **SMALL), progress=None)
-        loose = run(ImpactSettings(velocity=6.0, velocity_floor=3.0, end_time=2e-6, **SMALL), progress=None)
+        # over the impact's first 11 steps (whole impacts take other paths, whose sweeps differ by more than this), all
+        # solved to tol
+        default = run(ImpactSettings(velocity=6.0, end_time=2e-6, impact_tol=1e-4, **SMALL), progress=None)
+        loose = run(ImpactSettings(velocity=6.0, velocity_floor=3.0, end_time=2e-6, impact_tol=1e-4, **SMALL), progress=None)
         self.assertEqual(O.engines[-1].velocityFloor, 3.0)
         self.assertLess(loose["energy_closure_error"], 1e-9)
         self.assertLess(loose["sweeps_total"], 0.8 * default["sweeps_total"])  # solved to tol times a larger velocity
