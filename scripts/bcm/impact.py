@@ -42,13 +42,15 @@ DELASSUS_EVERY = 100
 
 #: impact_tol's and impact_steps' defaults: the impact's first 10 steps solved to 3·10⁻⁶ (at most tol). The main job's
 #: -4.4 % in D_w at tol 10⁻⁴ was one interface whose fate those steps set; so solved, it fails as in the tight run
-#: (fifteen impacts at 1–10 m/s: mean |error| D_w 1.19 % and e_k² 1.66 % against 1.43 % and 1.88 %, 1.25x the time;
-#: docs/speed_vs_error.md, "The impact's first steps")
+#: (fifteen impacts at 1–10 m/s: mean |error| D_w 1.19 % and e_k² 1.66 % against 1.43 % and 1.88 %, 1.25x the time on
+#: one thread; on two, after them on 4 domains, 1.08 % and 1.52 % at 1.09x; docs/speed_vs_error.md, "The impact's first
+#: steps")
 IMPACT_TOL = 3e-6
 IMPACT_STEPS = 10
 
-#: domains' default with two threads or more (yade -j2): slabs swept side by side; on one thread one domain, since slabs
-#: swept one after the other cost more than one (docs/benchmarks.md, "Tight first steps on two threads")
+#: domains' default with two threads or more (yade -j2): slabs swept side by side, the main job in 0.72 of one domain's
+#: time; on one thread one domain, since slabs swept one after the other cost as much per update and take a few more
+#: sweeps (docs/benchmarks.md, "Tight first steps on two threads")
 DOMAINS_ON_THREADS = 4
 
 
