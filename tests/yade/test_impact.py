@@ -9,7 +9,7 @@ import unittest
 
 from yade import O
 
-from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run
+from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run, yade_threads
 from bcmpost.quantities import failure_difference, in_surface_convention, validity
 from bcmpost.regression import inputs_of, load_reference, mismatches, same_impact, tight_reference_of
 from test_bad_input import impact as impact_script
@@ -321,8 +321,9 @@ class Outputs(unittest.TestCase):
             self.assertTrue(str(e.exception).startswith(next(iter(kwargs)) + " "), str(e.exception))
 
     def test_domains_default_to_four_on_two_threads_and_one_on_one(self):
-        # this suite runs in YADE without -j: one thread
-        self.assertEqual(ImpactSettings().checked().domains, 1)
+        # YADE's own threads (yade -jN; scripts/test runs without -j: one)
+        self.assertEqual(ImpactSettings().checked().domains, 4 if yade_threads() >= 2 else 1)
+        self.assertEqual(ImpactSettings(threads=1).checked().domains, 1)
         self.assertEqual(ImpactSettings(threads=2).checked().domains, 4)
         self.assertEqual(ImpactSettings(threads=2, domains=2).checked().domains, 2)
         with self.assertRaises(ValueError) as e:
