@@ -9,7 +9,8 @@ For the default impact and a harder one (faster, optionally more cells), for eac
     3000), the sweep limit (at a tolerance of 1e-6), warm start off, sweep order, relaxation, Anderson
     acceleration off, points per interface, the stopping rule (convergence: corrections only, residual only), a pass more over the points carrying compression,
     Newton after 300 sweeps instead of 1000, or never (newton_after 300, 0), Delassus blocks computed every step instead of
-    kept 100 steps (delassus_every 1), the impact's first 20 steps solved to 3e-6 or 1e-6 (impact_tol); each run stops 60 µs after contact (END_TIME; interfaces
+    kept 100 steps (delassus_every 1), the impact's first steps solved to tol 1e-4 as the others or to 1e-6 instead of
+    3e-6 (impact_tol), or its first 20 steps instead of 10 (impact_steps); each run stops 60 µs after contact (END_TIME; interfaces
     stop failing at ~40 µs) and is compared with the reference at that instant on D_w, η, e_k², N_f,
     W_k⁺ and the largest penetration;
   * the end criterion's window (0.125 to 1 D/v, full runs), against the longest;
@@ -53,7 +54,8 @@ KNOBS = (
        ("compression_passes", "1", ["--compression-passes", "1"])]
     + [("newton_after", n, ["--newton-after", n]) for n in ("0", "300")]
     + [("delassus_every", "1", ["--delassus-every", "1"])]
-    + [("impact_tol", t, ["--impact-tol", t]) for t in ("3e-6", "1e-6")]
+    + [("impact_tol", t, ["--impact-tol", t]) for t in ("1e-4", "1e-6")]
+    + [("impact_steps", "20", ["--impact-steps", "20"])]
 )
 VELOCITY_FLOORS = (0.0, 0.02, 0.05, 0.2)  # × the impact velocity (the default: impact.VELOCITY_FLOOR)
 WINDOWS = (0.125, 0.25, 0.5, 1.0)   # × D/v, with the quiet end criterion; compared with the longest
