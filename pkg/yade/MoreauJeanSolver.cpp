@@ -71,9 +71,11 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		newtonAfter       = lastValid.newtonAfter;
 		newtonMaxBodies   = lastValid.newtonMaxBodies;
 		delassusEvery     = lastValid.delassusEvery;
+		impactTolerance   = lastValid.impactTolerance;
+		impactSteps       = lastValid.impactSteps;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, newtonTestRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, newtonTestRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery, impactTolerance, impactSteps };
 }
 
 void MoreauJeanSolver::validate() const
@@ -93,6 +95,8 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.newtonMaxBodies", newtonMaxBodies, Range { 1, 1e9, false, false }, "largest cluster Newton takes over");
 	bcm::requireInRange("MoreauJeanSolver.delassusEvery", delassusEvery, Range { 1, 1e9, false, false }, "steps an intact interface keeps its Delassus blocks");
 	bcm::requireInRange("MoreauJeanSolver.flightTolerance", flightTolerance, Range::nonNegative(), "tolerance of steps without cohesionless points (0: tolerance)");
+	bcm::requireInRange("MoreauJeanSolver.impactTolerance", impactTolerance, Range::nonNegative(), "tolerance of the first impactSteps steps (0: tolerance)");
+	bcm::requireInRange("MoreauJeanSolver.impactSteps", impactSteps, Range { 0, 1e9, false, false }, "steps solved to impactTolerance");
 	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
 	bcm::requireInRange("MoreauJeanSolver.andersonRestart", andersonRestart, Range { 1, std::numeric_limits<double>::infinity(), false, true }, "growth of the measure that restarts Anderson's memory");
 	if (solver != "newton" && solver != "nlgs")
@@ -464,6 +468,10 @@ void MoreauJeanSolver::action()
 	const auto nb = scene->bodies->size();
 	if (lastFailureIter.size() != nb) lastFailureIter.resize(nb, -1);
 	if (firstStep < 0) firstStep = long(scene->iter);
+	// the impact's first steps, solved tighter and on one domain
+	const bool tightened  = impactTolerance > 0 && impactTolerance < tolerance && long(scene->iter) - firstStep < impactSteps;
+	const Real solveTolerance = tightened ? impactTolerance : tolerance;
+	const int  solveDomains   = tightened ? 1 : domains;
 	if (fragmentOf.size() != nb && (rigidIntact || rigidAfter > 0)) {
 		// the first step (or bodies added): the fragments, so that an intact particle is a rigid body from the start
 		updateFragments();
@@ -749,7 +757,7 @@ void MoreauJeanSolver::action()
 
 		// ---------------------------------------------------------------- NLGS
 		bcm::solver::Settings set;
-		const Real stepTolerance = hasContactPoint ? tolerance : std::max(tolerance, flightTolerance);
+		const Real stepTolerance = hasContactPoint ? solveTolerance : std::max(solveTolerance, flightTolerance);
 		set.tolerance  = stepTolerance;
 		set.maxSweeps  = maxSweeps;
 		set.relaxation = relaxation;
@@ -772,14 +780,14 @@ void MoreauJeanSolver::action()
 		                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
 		set.seed       = unsigned(scene->iter);
 		const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
-		if (domains > 1) {
+		if (solveDomains > 1) {
 			// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
 			const std::vector<double> weight = bcm::solver::slabWeights(points, dofs);
 			std::vector<double>       height(dofs.size(), 0);
 			for (size_t i = 0; i < dofs.size(); ++i)
 				if (weight[i] > 0) height[i] = centreOf(int(i)).dot(up);
-			set.bodyDomain = bcm::solver::slabsByHeight(height, weight, domains);
-			set.domains = domains;
+			set.bodyDomain = bcm::solver::slabsByHeight(height, weight, solveDomains);
+			set.domains = solveDomains;
 			set.threads = threads > 0 ? threads : availableThreads();
 		}
 		if (sweepFrom != "stored") {
@@ -828,7 +836,7 @@ void MoreauJeanSolver::action()
 				bcm::solver::addCounts(rep, newtonPart);
 				return nlgs;
 			};
-			if (domains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side
+			if (solveDomains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side
 			// the parts are kept where a check may refuse the step (and solve it again), or for that second solve
 			const bool mayRetry = std::any_of(rigid.begin(), rigid.end(), [](const RigidFragment& f) { return f.checked; }) || !solvedParts.entries.empty();
 			fallback = independentParts ? bcm::solver::solveByParts(dofs, points, set, solvePart, mayRetry ? &solvedParts : nullptr) : solvePart(dofs, points, set);
@@ -872,7 +880,10 @@ void MoreauJeanSolver::action()
 	for (const RigidFragment& f : rigid)
 		if (f.checked) refusedFragments.erase(f.ids);
 	partsReused += solvedParts.reused;
-	if (!converged) ++unconvergedSteps;
+	if (!converged) {
+		++unconvergedSteps;
+		if (tightened && residual <= tolerance) ++impactStepsShort;
+	}
 
 	// ---------------------------------------------------------------- laws' state, energy split
 	const auto lawStart = std::chrono::steady_clock::now();

@@ -56,8 +56,10 @@ private:
 		int         compressionPasses;
 		Real        velocityFloor, andersonRestart, flightTolerance;
 		int         newtonAfter, newtonMaxBodies, delassusEvery;
+		Real        impactTolerance;
+		int         impactSteps;
 	};
-	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 1, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0, 0, 200, 1 };
+	Settings lastValid { 0.5, 1e-6, 1000, 1, "forward", "velocity", "gravity", "nlgs", 1e4, 1, 30, 1, 1, 1, 0, 0, 0.05, 0, 0, 1.02, 0, 0, 200, 1, 0, 0 };
 	std::shared_ptr<bcm::solver::ProximalNewton> newton; // its workspace persists between steps
 	// rigidIntact: whether rigid fragment k (rigidOf's label) is to be checked (else it is a rigidAfter one), and
 	// the factorised inner problem of each checked fragment, by its members' ids, kept while it stays rigid
@@ -104,6 +106,9 @@ public:
 		((Real, theta, 0.5, Attr::triggerPostLoad, "θ of the position update x⁺ = x⁻ + h[(1-θ)v⁻ + θv⁺], in (0, 1]."))
 		((std::string, solver, "nlgs", Attr::triggerPostLoad, "Solver of each step's contact problem: 'nlgs' (nonlinear Gauss–Seidel) or 'newton' (proximal point + semismooth Newton in body velocities, sparse Cholesky; on a step where it does not converge within :yref:`maxIterations<MoreauJeanSolver.maxIterations>`, NLGS solves the step from the same warm start)."))
 		((Real, tolerance, 1e-6, Attr::triggerPostLoad, "Solver tolerance, > 0: for 'newton' on the RMS natural residual of the laws relative to the RMS free relative velocity; for 'nlgs' on the measure chosen by :yref:`convergence<MoreauJeanSolver.convergence>`."))
+		((Real, impactTolerance, 0, Attr::triggerPostLoad, "[-], >= 0: the tolerance of the engine's first :yref:`impactSteps<MoreauJeanSolver.impactSteps>` steps (counted from :yref:`firstStep<MoreauJeanSolver.firstStep>`: an impact's first contact when the engine starts with it), if below :yref:`tolerance<MoreauJeanSolver.tolerance>`; those steps are solved on one domain (slabs slow a tight solve). The solver's error in an impact's first steps is what sets which marginal interfaces fail (docs/speed_vs_error.md, 'The impact's first steps'); impact.py sets 3e-6 over 10 steps. 0 (default): :yref:`tolerance<MoreauJeanSolver.tolerance>` from the first step."))
+		((int, impactSteps, 0, Attr::triggerPostLoad, "Steps solved to :yref:`impactTolerance<MoreauJeanSolver.impactTolerance>`, >= 0."))
+		((long, impactStepsShort, 0, Attr::readonly, "Steps of the first :yref:`impactSteps<MoreauJeanSolver.impactSteps>` that reached :yref:`tolerance<MoreauJeanSolver.tolerance>` but not :yref:`impactTolerance<MoreauJeanSolver.impactTolerance>` (counted in :yref:`unconvergedSteps<MoreauJeanSolver.unconvergedSteps>` too)."))
 		((Real, flightTolerance, 0, Attr::triggerPostLoad, "[-], >= 0: the tolerance of a step whose problem has no cohesionless point — nothing touches anything but through intact interfaces: an intact particle or its fragments in flight — if larger than :yref:`tolerance<MoreauJeanSolver.tolerance>`. Such a step's free relative velocities are the flying mechanism's own, far below the velocity floor, and NLGS spends its sweeps hovering at the tolerance (docs/benchmarks.md, 'A tolerance for steps in flight'). 0 (default): :yref:`tolerance<MoreauJeanSolver.tolerance>` in every step."))
 		((Real, velocityFloor, 0, Attr::triggerPostLoad, "[m/s], >= 0: the least reference velocity of a point in the convergence measures (added in quadrature to its free relative velocity), so that a step whose free relative velocities are small against the scene's velocity scale (fragments resting or in flight after an impact) is solved to tolerance·velocityFloor, not to a tolerance relative to its own tiny velocities, which NLGS only reaches through a slow mode that hardly changes the solution (docs/benchmarks.md, 'A velocity floor in the convergence measures'). 0 (default): no floor (only round-off guards); impact.py sets 0.1 × the impact velocity."))
 		((int, maxIterations, 30, Attr::triggerPostLoad, "'newton': largest number of Newton iterations per step (over all proximal iterations), >= 1; beyond it NLGS solves the step."))

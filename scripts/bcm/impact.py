@@ -323,7 +323,7 @@ def engines_for(settings):
                          maxIterations=s.max_iterations, newtonRho=s.newton_rho, newtonTestRho=s.newton_test_rho,
                          points_per_interface=s.points_per_interface, point_placement=s.interface_points,
                          warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
-                         andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
+                         andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, impactTolerance=s.impact_tol, impactSteps=s.impact_steps, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
                          rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                          rigidAfterUnbroken=bool(s.rigid_after),
                          rigidWakeSpeed=s.rigid_wake_speed, rigidWakeRestarts=s.rigid_wake_restarts, rigidIntact=s.rigid_intact, independentParts=s.independent_parts, flight_steps=s.flight_steps,
@@ -387,23 +387,13 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     say = _Progress(progress)
     end = "time limit"
     steps = 0
-    short_of_impact_tol = 0
     t = 0.0
     first_iter = O.iter  # the scene's iteration counter during the impact's first step
     stepper = O.engines[0] if isinstance(O.engines[0], FlightTimeStepper) else None
     while t < t_end - 0.5 * s.dt:
         if stepper and t + stepper.flightSteps * s.dt > t_end + 0.5 * s.dt:
             stepper.flightSteps = 1  # the last steps end at t_end, not past it
-        tightened = steps < s.impact_steps and s.impact_tol < s.tol
-        if s.impact_tol < s.tol:
-            solver.tolerance = s.impact_tol if tightened else s.tol
-            if s.domains > 1:
-                # slabs slow a tight solve: on 4 domains the main job's first 10 steps at 3e-6 cost 2.3 s more than at
-                # tol, on one domain 0.8 s (docs/benchmarks.md, "Tight first steps on two threads")
-                solver.domains = 1 if tightened else s.domains
         O.step()
-        if tightened and not solver.converged and solver.residual <= s.tol:
-            short_of_impact_tol += 1  # solved to tol, not to impact_tol: not a step the run's tolerance missed
         steps += 1
         t += O.dt  # the step's length: the stepper sets it at the start of a step, the solver may shorten it
         # the area also grows when single points fail; with flight_end a fragment in flight takes no part in the exchange
@@ -445,7 +435,8 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
     elif end not in ("quiet", "flight"):
         sys.stderr.write("impact: WARNING: the impact was still going on at max_time = %g s (%d steps); W_k_plus is "
                          "measured then\n" % (s.max_time, steps))
-    unconverged = solver.unconvergedSteps - short_of_impact_tol
+    # a first step solved to tol, not to impact_tol, is not a step the run's tolerance missed
+    unconverged = solver.unconvergedSteps - solver.impactStepsShort
     if unconverged:
         sys.stderr.write("impact: WARNING: NLGS stopped at max_sweeps = %d above tol = %g in %d of %d steps: the results "
                          "carry solver error (raise --max-sweeps or --tol)\n" % (s.max_sweeps, s.tol, unconverged, steps))
@@ -521,7 +512,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "point_updates_total": solver.totalUpdates,
         "newton_updates_total": solver.newtonUpdates,
         "unconverged_steps": unconverged,
-        "impact_steps_short": short_of_impact_tol,
+        "impact_steps_short": solver.impactStepsShort,
         "rigid_cells": solver.rigidCells,
         "rigid_checks": solver.rigidChecks,
         "rigid_refused": solver.rigidRefused,

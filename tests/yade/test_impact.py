@@ -309,7 +309,8 @@ class Outputs(unittest.TestCase):
         # 1e-9 is out of reach in 300 sweeps: those steps end between it and tol
         tight = run(ImpactSettings(velocity=6.0, end_time=2e-6, impact_tol=1e-9, impact_steps=4, max_sweeps=300, **SMALL), progress=None)
         solver = O.engines[-1]
-        self.assertEqual(solver.tolerance, 1e-4)  # the steps after the impact's first four are solved to tol again
+        self.assertEqual(solver.tolerance, 1e-4)  # the engine's own tolerance; its first four steps at impactTolerance
+        self.assertEqual((solver.impactTolerance, solver.impactSteps), (1e-9, 4))
         self.assertGreater(tight["sweeps_total"], default["sweeps_total"])
         self.assertGreaterEqual(tight["impact_steps_short"], 1)
         self.assertLessEqual(tight["impact_steps_short"], 4)

@@ -882,7 +882,7 @@ class SolverSettings(unittest.TestCase):
                                   ("rigidAfter", -1, "[0,"), ("rigidWakeSpeed", -1.0, "[0, inf)"), ("compressionPasses", -1, "[0, 100]"),
                                   ("compressionPasses", 101, "[0, 100]"), ("velocityFloor", -0.1, "[0, inf)"),
                                   ("flightTolerance", -1e-3, "[0, inf)"), ("newtonAfter", -1, "[0,"), ("newtonMaxBodies", 0, "[1,"),
-                                  ("andersonRestart", 0.99, "[1, inf)")):
+                                  ("andersonRestart", 0.99, "[1, inf)"), ("impactTolerance", -1e-6, "[0, inf)"), ("impactSteps", -1, "[0,")):
             with self.assertRaises(ValueError) as ctx:
                 setattr(s, name, value)
             self.assertIn("MoreauJeanSolver." + name, str(ctx.exception))
