@@ -55,11 +55,11 @@ DOMAINS_ON_THREADS = 4
 
 
 def yade_threads():
-    """The threads YADE was started with (yade -jN; 1 without)."""
+    """The OpenMP threads YADE runs with, which MoreauJeanSolver.threads = 0 takes: yade -jN or --cores (YADE sets
+    OMP_NUM_THREADS from them, 1 without either)."""
     try:
-        from yade import runtime
-        return max(1, int(runtime.opts.threads or 1))
-    except (ImportError, AttributeError, TypeError, ValueError):
+        return max(1, int(os.environ.get("OMP_NUM_THREADS", "1")))
+    except ValueError:  # a nested setting such as "2,1"
         return 1
 
 #: an intact interface whose peak work came within this fraction of its fracture energy is "marginal" (marginal_interfaces,
