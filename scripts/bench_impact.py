@@ -13,7 +13,10 @@ results side by side.  --range adds the slow end of the paper's range with the f
 1, 2 and 4 m/s, seeds 0-2 (one run each), with wall times and unconverged steps.  With --seeds and/or --velocities, instead: every configuration once on every
 (velocity, seed) case, a table of cost and results per case with each configuration's differences from the
 first one, and the totals (a speed-against-error comparison over cases); --tight data/tight_impacts.jsonl adds each
-run's errors against the tight reference of its case (whole impacts at tol 1e-6, 20,000 sweeps) and their means.
+run's errors against the tight runs of its case (whole impacts at tol 1e-6 or tighter, 20,000 sweeps or more, by
+different iterations): against the first one, and outside the range they span (0 inside it: two tight runs of one
+impact can differ by more than a criterion, which then cannot tell them apart), their means, and on how many cases
+issue 12's criterion holds (D_w within 1 %, e_k2 within 3 %, N_f within 1).
 Timings are ratios and per-point costs on this machine, never pass/fail.
 """
 import argparse
@@ -21,7 +24,7 @@ import statistics
 import sys
 
 from bcm.impact import ImpactSettings, run
-from bcmpost.regression import load_reference, tight_reference_of
+from bcmpost.regression import CRITERION, errors_against, load_reference, meets_criterion, tight_references_of
 
 #: what is compared: name -> (ImpactSettings overrides, description)
 CONFIGS = {
@@ -53,6 +56,9 @@ CONFIGS = {
                            "the impact's first 10 steps solved to tol 3e-6 on one domain, the others on 4 domains and 2 threads"),
     "impact20t3threads2": ({"impact_tol": 3e-6, "impact_steps": 20, "domains": 4, "threads": 2},
                            "the impact's first 20 steps solved to tol 3e-6 on one domain, the others on 4 domains and 2 threads"),
+    "steps10": ({"impact_steps": 10}, "the defaults with the impact's first 10 steps solved to 3e-6"),
+    "steps15": ({"impact_steps": 15}, "the defaults with the impact's first 15 steps solved to 3e-6"),
+    "steps20": ({"impact_steps": 20}, "the defaults with the impact's first 20 steps solved to 3e-6"),
     "guardall": ({"guard_energy": 0.0}, "every fragment's predicted contacts hold the end, however slow (the rule until 2026-12-25)"),
     "noflightend": ({"flight_end": False}, "no end in free flight: only the quiet window ends a run (the rule until 2026-12-25)"),
     "noguard": ({"end_guard": False}, "a quiet end without predicting the fragments' motion over the next window (the default until 2026-12-24)"),
@@ -94,8 +100,9 @@ parser.add_argument("--repeats", type=int, default=3, help="runs of the same imp
 parser.add_argument("--range", action="store_true", help="also 1, 2, 4 m/s x seeds 0-2 with the first configuration")
 parser.add_argument("--seeds", type=int, nargs="+", help="cases: these seeds (with --velocities, or the default velocity)")
 parser.add_argument("--velocities", type=float, nargs="+", help="cases: these impact velocities [m/s] (with --seeds, or the default seed)")
-parser.add_argument("--tight", metavar="FILE", help="with --seeds/--velocities: also each run's errors against the tight reference "
-                    "of its case in FILE (JSON lines of impact.py results, e.g. data/tight_impacts.jsonl), and their means per configuration")
+parser.add_argument("--tight", metavar="FILE", help="with --seeds/--velocities: also each run's errors against the tight runs "
+                    "of its case in FILE (JSON lines of impact.py results, e.g. data/tight_impacts.jsonl): against the first, and outside "
+                    "the range of them all; their means per configuration and the cases meeting issue 12's criterion")
 parser.add_argument("settings", nargs="*", help="ImpactSettings overrides, key=value")
 args = parser.parse_args(sys.argv[1:])
 if args.repeats < 1:
@@ -148,7 +155,7 @@ def case_table():
     velocities = args.velocities or [overrides.get("velocity", ImpactSettings().velocity)]
     total = {c: [0.0, 0, 0] for c in args.configs}  # wall time, sweeps, unconverged steps
     references = tight_references(args.tight) if args.tight else None
-    errors = {c: [] for c in args.configs}  # against the tight references: |D_w|, |e_k2| [%], |N_f|
+    errors = {c: [] for c in args.configs}  # errors_against each run's tight runs
     print("%5s %4s %-14s %8s %6s %9s %6s %7s %7s %7s %4s   %s" % ("v", "seed", "config", "wall s", "steps", "sweeps/st", "unconv",
                                                             "D_w", "eta", "e_k2", "N_f", "against %s: D_w, eta, e_k2, N_f" % args.configs[0]))
     for v in velocities:
@@ -164,12 +171,20 @@ def case_table():
                 print("%5g %4d %-14s %8.1f %6d %9.1f %6d %7.4f %7.4f %7.4f %4d   %+.2f %%, %+.2f %%, %+.2f %%, %+d"
                       % (v, seed, config, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"], r["unconverged_steps"],
                          r["D_w"], r["eta"], r["e_k2"], r["N_f"], rel("D_w"), rel("eta"), rel("e_k2"), r["N_f"] - first["N_f"]))
-                tight = tight_reference_of(r, references) if references else None
-                if tight:
-                    off = lambda key: percent_off(r, tight, key)
-                    errors[config].append((abs(off("D_w")), abs(off("e_k2")), abs(r["N_f"] - tight["N_f"])))
-                    print("%5s %4s %-14s against the tight reference (tol %g, %d steps): D_w %+.2f %%, e_k2 %+.2f %%, N_f %+d"
-                          % ("", "", "", tight["tol"], tight["steps"], off("D_w"), off("e_k2"), r["N_f"] - tight["N_f"]))
+                tights = tight_references_of(r, references) if references else []
+                if tights:
+                    if config == args.configs[0] and len(tights) > 1:
+                        span = lambda key: (min(t[key] for t in tights), max(t[key] for t in tights))
+                        print("%5s %4s %-14s its %d tight runs span D_w %.4f-%.4f, e_k2 %.4f-%.4f (%.2f %%), N_f %d-%d"
+                              % (("", "", "", len(tights)) + span("D_w") + span("e_k2") + (100 * (span("e_k2")[1] / span("e_k2")[0] - 1),)
+                                 + span("N_f")))
+                    e = errors_against(r, tights)
+                    errors[config].append(e)
+                    vs_first, vs_range = e["first"], e["range"]
+                    print("%5s %4s %-14s against the tight reference (tol %g, %d steps): D_w %+.2f %%, e_k2 %+.2f %%, N_f %+d%s"
+                          % ("", "", "", tights[0]["tol"], tights[0]["steps"], vs_first["D_w"], vs_first["e_k2"], vs_first["N_f"],
+                             "" if len(tights) < 2 else "; outside its tight runs' range: D_w %+.2f %%, e_k2 %+.2f %%, N_f %+d"
+                             % (vs_range["D_w"], vs_range["e_k2"], vs_range["N_f"])))
                 elif references is not None and config == args.configs[0]:
                     print("%5s %4s %-14s (no tight reference of this impact in %s)" % ("", "", "", args.tight))
                 sys.stdout.flush()
@@ -177,11 +192,16 @@ def case_table():
     for config, (wall, sweeps, unconverged) in total.items():
         print("total %-14s %8.1f s (%.2f of %s), %d sweeps (%.2f), %d unconverged steps"
               % (config, wall, wall / base[0], args.configs[0], sweeps, sweeps / max(base[1], 1), unconverged))
-        if errors[config]:
-            e = errors[config]
-            print("      %-14s against %d tight references: mean |error| D_w %.2f %%, e_k2 %.2f %%, N_f %.1f; worst %.2f %%, %.2f %%, %d"
-                  % ("", len(e), statistics.mean(x[0] for x in e), statistics.mean(x[1] for x in e), statistics.mean(x[2] for x in e),
-                     max(x[0] for x in e), max(x[1] for x in e), max(x[2] for x in e)))
+        for against, label in (("first", "the first tight run of each case"), ("range", "the range of each case's tight runs")):
+            e = [x[against] for x in errors[config]]
+            if not e:
+                continue
+            mean = lambda key: statistics.mean(abs(x[key]) for x in e)
+            worst = lambda key: max(abs(x[key]) for x in e)
+            print("      %-14s against %s (%d cases): mean |error| D_w %.2f %%, e_k2 %.2f %%, N_f %.1f; worst %.2f %%, %.2f %%, %d;"
+                  " D_w within %g %%, e_k2 within %g %%, N_f within %d on %d of %d"
+                  % ("", label, len(e), mean("D_w"), mean("e_k2"), mean("N_f"), worst("D_w"), worst("e_k2"), worst("N_f"),
+                     CRITERION["D_w"], CRITERION["e_k2"], CRITERION["N_f"], sum(meets_criterion(x) for x in e), len(e)))
 
 
 if args.seeds or args.velocities:

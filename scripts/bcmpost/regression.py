@@ -38,6 +38,44 @@ def tight_reference_of(run, references):
     return next((ref for ref in references if same_impact(ref, run)), None)
 
 
+def tight_references_of(run, references):
+    """Every one of `references` that is the same impact as `run` (several tight runs of one impact, solved by
+    different iterations, show how closely its outputs are determined at all)."""
+    return [ref for ref in references if same_impact(ref, run)]
+
+
+def off_range(value, values, relative=True):
+    """How far `value` lies outside the range of `values`: 0 inside it, else the distance to its nearer end, in
+    percent of that end if `relative` (0 where that end is 0), else as a plain difference (signed: + above)."""
+    low, high = min(values), max(values)
+    if low <= value <= high:
+        return 0.0
+    end = high if value > high else low
+    if not relative:
+        return value - end
+    return 100 * (value / end - 1) if end else 0.0
+
+
+#: the accuracy criterion of issue 12 against tight runs: D_w and e_k² within these percentages, N_f within this count
+CRITERION = {"D_w": 1.0, "e_k2": 3.0, "N_f": 1}
+
+
+def meets_criterion(errors):
+    """errors: {"D_w": %, "e_k2": %, "N_f": count} -> whether all are within CRITERION."""
+    return all(abs(errors[k]) <= bound for k, bound in CRITERION.items())
+
+
+def errors_against(run, tights):
+    """A run's errors against its impact's tight runs: against the first one ("first") and against the range the
+    tight runs span ("range": 0 inside it), each {"D_w": %, "e_k2": %, "N_f": count}."""
+    first = tights[0]
+    percent = lambda key: 100 * (run[key] / first[key] - 1) if first[key] else 0.0
+    return {"first": {"D_w": percent("D_w"), "e_k2": percent("e_k2"), "N_f": run["N_f"] - first["N_f"]},
+            "range": {"D_w": off_range(run["D_w"], [t["D_w"] for t in tights]),
+                      "e_k2": off_range(run["e_k2"], [t["e_k2"] for t in tights]),
+                      "N_f": off_range(run["N_f"], [t["N_f"] for t in tights], relative=False)}}
+
+
 def load_reference(path):
     with open(path) as f:
         return [json.loads(line) for line in f if line.strip()]

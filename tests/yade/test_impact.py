@@ -11,7 +11,8 @@ from yade import O
 
 from bcm.impact import ImpactSettings, TIMING_KEYS, collision_duration, run, yade_threads
 from bcmpost.quantities import failure_difference, in_surface_convention, validity
-from bcmpost.regression import inputs_of, load_reference, mismatches, same_impact, tight_reference_of
+from bcmpost.regression import (errors_against, inputs_of, load_reference, meets_criterion, mismatches, off_range, same_impact,
+                                tight_reference_of, tight_references_of)
 from test_bad_input import impact as impact_script
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
@@ -460,6 +461,27 @@ class Regression(unittest.TestCase):
                             "tight reference %g m/s seed %d is not a default impact" % (ref["velocity"], ref["seed"]))
         self.assertIsNone(tight_reference_of(dict(defaults, cells=101), refs))
         self.assertIsNone(tight_reference_of(dict(defaults, Cn=0.9 * defaults["Cn"]), refs))
+        # every case has a second tight run by another iteration (4 domains), which shows how closely it is determined
+        for ref in refs:
+            domains = sorted(t["domains"] for t in tight_references_of(ref, refs))
+            self.assertGreaterEqual(len(domains), 2)
+            self.assertEqual(domains[:1] + domains[-1:], [1, 4])
+
+    def test_errors_against_several_tight_runs_are_measured_outside_their_range(self):
+        self.assertEqual(off_range(0.5, [0.4, 0.6]), 0.0)
+        self.assertAlmostEqual(off_range(0.66, [0.4, 0.6]), 10.0)
+        self.assertAlmostEqual(off_range(0.36, [0.6, 0.4]), -10.0)
+        self.assertEqual(off_range(12, [10, 11], relative=False), 1)
+        self.assertEqual(off_range(0.0, [0.0]), 0.0)
+        tights = [dict(D_w=0.50, e_k2=0.100, N_f=30), dict(D_w=0.51, e_k2=0.106, N_f=32)]
+        e = errors_against(dict(D_w=0.505, e_k2=0.104, N_f=33), tights)
+        self.assertAlmostEqual(e["first"]["D_w"], 1.0)
+        self.assertAlmostEqual(e["first"]["e_k2"], 4.0)
+        self.assertEqual(e["first"]["N_f"], 3)
+        self.assertEqual((e["range"]["D_w"], e["range"]["e_k2"], e["range"]["N_f"]), (0.0, 0.0, 1))
+        self.assertFalse(meets_criterion(e["first"]))  # e_k2 4 % and N_f +3 off the first
+        self.assertTrue(meets_criterion(e["range"]))   # inside the range but for one fragment
+        self.assertFalse(meets_criterion(dict(e["range"], D_w=-1.01)))
 
 
 if __name__ == "__main__":
