@@ -18,7 +18,9 @@ from yade import O
 
 CONFIGS = {
     "parts": ({}, "the defaults: independent parts solved one after the other (MoreauJeanSolver.independentParts)"),
-    "parts2": ({"threads": 2}, "the defaults, the independent parts solved side by side on 2 threads (the same bits as on 1)"),
+    "parts2": ({"threads": 2, "domains": 1}, "the defaults, the independent parts solved side by side on 2 threads, one domain (the same bits as on 1)"),
+    "slabs2": ({"threads": 2}, "the defaults on 2 threads as impact.py takes them (yade -j2): 4 domains, a step in slabs only where one part holds 3/4 of its points"),
+    "slabsalways2": ({"threads": 2, "slabs_share": 0.0}, "4 domains on 2 threads, every step in slabs across the whole assembly (the rule before 2026-12-25, evening)"),
     "whole": ({"independent_parts": False}, "each step's problem solved as one (the rule until 2026-12-25)"),
 }
 

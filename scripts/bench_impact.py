@@ -56,6 +56,7 @@ CONFIGS = {
                            "the impact's first 10 steps solved to tol 3e-6 on one domain, the others on 4 domains and 2 threads"),
     "impact20t3threads2": ({"impact_tol": 3e-6, "impact_steps": 20, "domains": 4, "threads": 2},
                            "the impact's first 20 steps solved to tol 3e-6 on one domain, the others on 4 domains and 2 threads"),
+    "slabsalways": ({"slabs_share": 0.0}, "the defaults with every step in slabs when on 4 domains, whatever its parts (the rule before 2026-12-25, evening)"),
     "steps10": ({"impact_steps": 10}, "the defaults with the impact's first 10 steps solved to 3e-6"),
     "steps15": ({"impact_steps": 15}, "the defaults with the impact's first 15 steps solved to 3e-6"),
     "steps20": ({"impact_steps": 20}, "the defaults with the impact's first 20 steps solved to 3e-6"),

@@ -67,6 +67,9 @@ add("--sweep-order", default=D.sweep_order, choices=("forward", "alternating", "
 add("--domains", type=int, default=D.domains,
     help="NLGS: bodies split into this many slabs, the even ones swept side by side, then the odd ones (results depend "
          "on it, not on threads) (default: 4 on two threads or more, yade -j2, else 1)")
+add("--slabs-share", type=float, default=D.slabs_share,
+    help="with --domains > 1: a step is solved in slabs only if its largest independent part holds at least this share of "
+         "its points, else its parts side by side, each on one domain (0: always slabs; default %(default)s)")
 add("--threads", type=int, default=D.threads, help="threads solving the domains; 0: yade -jN (default %(default)s)")
 add("--rigid-after", type=float, default=D.rigid_after,
     help="a fragment whose cells saw no failure for this long [s], or none since the impact, moves as one rigid body (default: never; counted in "
@@ -163,7 +166,7 @@ settings = ImpactSettings(
     law=args.law, failure=args.failure, interface_points=args.interface_points, mu=args.mu, mu_plane=args.mu_plane,
     en=args.en, et=args.et, dt=args.dt, theta=args.theta, solver=args.solver, tol=args.tol, impact_tol=args.impact_tol, impact_steps=args.impact_steps, convergence=args.convergence,
     max_iterations=args.max_iterations, newton_rho=args.newton_rho, newton_test_rho=args.newton_test_rho, max_sweeps=args.max_sweeps,
-    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_wake_restarts=args.rigid_wake_restarts, rigid_intact=args.rigid_intact, independent_parts=args.independent_parts, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
+    warm_start=args.warm_start, warm_start_order=args.warm_start_order, sweep_order=args.sweep_order, domains=args.domains, slabs_share=args.slabs_share, threads=args.threads, rigid_after=args.rigid_after, rigid_wake_speed=args.rigid_wake_speed, rigid_wake_restarts=args.rigid_wake_restarts, rigid_intact=args.rigid_intact, independent_parts=args.independent_parts, flight_steps=args.flight_steps, flight_sweeps=args.flight_sweeps, relaxation=args.relaxation, anderson=args.anderson, anderson_restart=args.anderson_restart,
     check_every=args.check_every, compression_passes=args.compression_passes, velocity_floor=args.velocity_floor, flight_tol=args.flight_tol, newton_after=args.newton_after, delassus_every=args.delassus_every,
     points_per_interface=args.points_per_interface, quiet=args.quiet, window=args.window, end_guard=args.end_guard, guard_energy=args.guard_energy, flight_end=args.flight_end, max_time=args.max_time,
     end_time=args.end_time, shape=args.shape, landing=args.landing)

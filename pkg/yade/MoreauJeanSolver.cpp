@@ -73,9 +73,10 @@ void MoreauJeanSolver::postLoad(MoreauJeanSolver&)
 		delassusEvery     = lastValid.delassusEvery;
 		impactTolerance   = lastValid.impactTolerance;
 		impactSteps       = lastValid.impactSteps;
+		slabsShare        = lastValid.slabsShare;
 		throw;
 	}
-	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, newtonTestRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery, impactTolerance, impactSteps };
+	lastValid = Settings { theta, tolerance, maxSweeps, relaxation, sweepOrder, convergence, sweepFrom, solver, newtonRho, newtonTestRho, maxIterations, checkEvery, warmStartOrder, domains, threads, rigidAfter, rigidWakeSpeed, compressionPasses, velocityFloor, andersonRestart, flightTolerance, newtonAfter, newtonMaxBodies, delassusEvery, impactTolerance, impactSteps, slabsShare };
 }
 
 void MoreauJeanSolver::validate() const
@@ -97,6 +98,7 @@ void MoreauJeanSolver::validate() const
 	bcm::requireInRange("MoreauJeanSolver.flightTolerance", flightTolerance, Range::nonNegative(), "tolerance of steps without cohesionless points (0: tolerance)");
 	bcm::requireInRange("MoreauJeanSolver.impactTolerance", impactTolerance, Range::nonNegative(), "tolerance of the first impactSteps steps (0: tolerance)");
 	bcm::requireInRange("MoreauJeanSolver.impactSteps", impactSteps, Range { 0, 1e9, false, false }, "steps solved to impactTolerance");
+	bcm::requireInRange("MoreauJeanSolver.slabsShare", slabsShare, Range::closed(0, 1), "share of a step's points its largest independent part needs for slabs");
 	bcm::requireInRange("MoreauJeanSolver.velocityFloor", velocityFloor, Range::nonNegative(), "least reference velocity of the convergence measures [m/s]");
 	bcm::requireInRange("MoreauJeanSolver.andersonRestart", andersonRestart, Range { 1, std::numeric_limits<double>::infinity(), false, true }, "growth of the measure that restarts Anderson's memory");
 	if (solver != "newton" && solver != "nlgs")
@@ -780,14 +782,23 @@ void MoreauJeanSolver::action()
 		                                         : (sweepOrder == "random" ? bcm::solver::SweepOrder::Random : bcm::solver::SweepOrder::Alternating);
 		set.seed       = unsigned(scene->iter);
 		const Vector3r up = gravity.squaredNorm() > 0 ? Vector3r(-gravity.normalized()) : Vector3r::UnitZ();
-		if (solveDomains > 1) {
+		// Slabs pay where one part carries the step; parts of comparable size (an assembly, a particle broken into
+		// fragments that no longer touch) go faster side by side, each stopping on its own measure
+		int stepDomains = points.empty() ? 1 : solveDomains;
+		if (stepDomains > 1 && independentParts && solver == "nlgs") {
+			size_t largest = 0;
+			for (const auto& part : bcm::solver::independentParts(points, dofs)) largest = std::max(largest, part.points.size());
+			if (Real(largest) < slabsShare * Real(points.size())) stepDomains = 1;
+		}
+		if (stepDomains > 1) {
+			++slabSteps;
 			// slabs stacked along `up`, of equal work: each body weighs its points (a joining point counts half on each side)
 			const std::vector<double> weight = bcm::solver::slabWeights(points, dofs);
 			std::vector<double>       height(dofs.size(), 0);
 			for (size_t i = 0; i < dofs.size(); ++i)
 				if (weight[i] > 0) height[i] = centreOf(int(i)).dot(up);
-			set.bodyDomain = bcm::solver::slabsByHeight(height, weight, solveDomains);
-			set.domains = solveDomains;
+			set.bodyDomain = bcm::solver::slabsByHeight(height, weight, stepDomains);
+			set.domains = stepDomains;
 			set.threads = threads > 0 ? threads : availableThreads();
 		}
 		if (sweepFrom != "stored") {
@@ -836,7 +847,7 @@ void MoreauJeanSolver::action()
 				bcm::solver::addCounts(rep, newtonPart);
 				return nlgs;
 			};
-			if (solveDomains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side
+			if (stepDomains <= 1) set.threads = threads > 0 ? threads : availableThreads(); // independent parts side by side
 			// the parts are kept where a check may refuse the step (and solve it again), or for that second solve
 			const bool mayRetry = std::any_of(rigid.begin(), rigid.end(), [](const RigidFragment& f) { return f.checked; }) || !solvedParts.entries.empty();
 			fallback = independentParts ? bcm::solver::solveByParts(dofs, points, set, solvePart, mayRetry ? &solvedParts : nullptr) : solvePart(dofs, points, set);

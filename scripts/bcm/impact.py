@@ -91,7 +91,8 @@ class ImpactSettings:
     2026-12-25, more lenient), max_sweeps, warm_start, warm_start_order (1: last step's impulses; 2: extrapolated from the last two),
     sweep_order ('forward', 'alternating', 'random'), domains (slabs of bodies, the even ones swept side by side, then the odd ones; results depend on
     it; None: DOMAINS_ON_THREADS = 4 on two threads or more, else 1; the impact's first impact_steps steps, if tightened,
-    on one) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
+    on one; a step whose largest independent part holds less than slabs_share of its points, default 0.75, has its parts
+    solved side by side instead, each on one domain: MoreauJeanSolver.slabsShare) and threads (solving them; 0: yade -jN; results do not depend on it), relaxation (0 < ω < 2), anderson (depth, 0: plain
     NLGS), anderson_restart (>= 1: the growth of a sweep's measure over the last one that drops Anderson's memory,
     MoreauJeanSolver.andersonRestart), check_every (sweeps between convergence tests; LMGC90: 50), compression_passes (passes more after each sweep over the points
     carrying compression, MoreauJeanSolver.compressionPasses; 0: plain sweeps) (nlgs; warm_start both), velocity_floor [m/s] (None:
@@ -164,6 +165,7 @@ class ImpactSettings:
     warm_start_order: int = 1
     sweep_order: str = "forward"
     domains: int = None
+    slabs_share: float = 0.75
     threads: int = 0
     relaxation: float = 1.0
     anderson: int = 6
@@ -249,6 +251,7 @@ class ImpactSettings:
         c.relaxation = checks.real("relaxation", c.relaxation, 0, 2, lo_open=True, hi_open=True)
         c.anderson = checks.integer("anderson", c.anderson, 0, 50)
         c.anderson_restart = checks.real("anderson_restart", c.anderson_restart, 1)
+        c.slabs_share = checks.real("slabs_share", c.slabs_share, 0, 1)
         c.check_every = checks.integer("check_every", c.check_every, 1)
         c.compression_passes = checks.integer("compression_passes", c.compression_passes, 0, 100)
         c.velocity_floor = (VELOCITY_FLOOR * c.velocity if c.velocity_floor is None
@@ -322,7 +325,7 @@ def engines_for(settings):
     return scene.engines(gravity=(0, 0, -GRAVITY), solver=s.solver, tolerance=s.tol, convergence=s.convergence, max_sweeps=s.max_sweeps,
                          maxIterations=s.max_iterations, newtonRho=s.newton_rho, newtonTestRho=s.newton_test_rho,
                          points_per_interface=s.points_per_interface, point_placement=s.interface_points,
-                         warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, threads=s.threads, relaxation=s.relaxation,
+                         warmStart=s.warm_start, warmStartOrder=s.warm_start_order, sweepOrder=s.sweep_order, domains=s.domains, slabsShare=s.slabs_share, threads=s.threads, relaxation=s.relaxation,
                          andersonDepth=s.anderson, andersonRestart=s.anderson_restart, checkEvery=s.check_every, compressionPasses=s.compression_passes, velocityFloor=s.velocity_floor, flightTolerance=s.flight_tol, impactTolerance=s.impact_tol, impactSteps=s.impact_steps, newtonAfter=s.newton_after, delassusEvery=s.delassus_every, theta=s.theta,
                          rigidAfter=0 if not s.rigid_after else max(1, int(math.ceil(s.rigid_after / s.dt))),
                          rigidAfterUnbroken=bool(s.rigid_after),

@@ -35,7 +35,7 @@ OPTIONS = {
     "dt": float, "theta": float, "solver": ("newton", "nlgs"), "tol": float, "impact_tol": float, "impact_steps": int,
     "convergence": ("velocity", "impulse", "residual", "velocityOrResidual"), "max_iterations": int, "newton_rho": float, "newton_test_rho": float,
     "max_sweeps": int, "warm_start": bool, "warm_start_order": int,
-    "sweep_order": ("forward", "alternating", "random"), "domains": int, "threads": int, "relaxation": float, "anderson": int, "anderson_restart": float, "check_every": int, "compression_passes": int, "velocity_floor": float, "flight_tol": float, "newton_after": int, "delassus_every": int, "rigid_after": float, "rigid_wake_speed": float, "rigid_wake_restarts": bool, "rigid_intact": bool, "independent_parts": bool, "end_guard": bool, "guard_energy": float, "flight_end": bool, "flight_steps": int, "flight_sweeps": int,
+    "sweep_order": ("forward", "alternating", "random"), "domains": int, "slabs_share": float, "threads": int, "relaxation": float, "anderson": int, "anderson_restart": float, "check_every": int, "compression_passes": int, "velocity_floor": float, "flight_tol": float, "newton_after": int, "delassus_every": int, "rigid_after": float, "rigid_wake_speed": float, "rigid_wake_restarts": bool, "rigid_intact": bool, "independent_parts": bool, "end_guard": bool, "guard_energy": float, "flight_end": bool, "flight_steps": int, "flight_sweeps": int,
     "points_per_interface": int, "quiet": float, "window": float, "max_time": float, "end_time": float,
     "shape": ("icosahedron", "sphere"), "landing": ("random", "vertex", "edge", "face"),
 }

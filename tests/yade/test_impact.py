@@ -328,6 +328,11 @@ class Outputs(unittest.TestCase):
         self.assertEqual(ImpactSettings(threads=1).checked().domains, 1)
         self.assertEqual(ImpactSettings(threads=2).checked().domains, 4)
         self.assertEqual(ImpactSettings(threads=2, domains=2).checked().domains, 2)
+        self.assertEqual(ImpactSettings().checked().slabs_share, 0.75)
+        for bad in (-0.1, 1.5):
+            with self.assertRaises(ValueError) as e:
+                ImpactSettings(slabs_share=bad).checked()
+            self.assertTrue(str(e.exception).startswith("slabs_share "), str(e.exception))
         with self.assertRaises(ValueError) as e:
             ImpactSettings(domains=0).checked()
         self.assertTrue(str(e.exception).startswith("domains "), str(e.exception))

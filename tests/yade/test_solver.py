@@ -1124,6 +1124,25 @@ class IndependentParts(unittest.TestCase):
         self.assertEqual(parts, 1)
         self.assertNotEqual(alone, together)
 
+    def test_parts_of_comparable_size_are_solved_side_by_side_not_in_slabs(self):
+        # on 4 domains, A beside B is two parts, the larger with less than 3/4 of the points (slabsShare): each part is
+        # solved on one domain, so A moves as alone on one domain, to the bit (only the steps where B alone touches, one
+        # part, go in slabs); every step in slabs (slabsShare = 0) moves it otherwise, and A alone on 4 domains (one
+        # part) is solved in slabs
+        alone, _ = self.run_scene(False)
+        side_by_side, parts = self.run_scene(True, domains=4, threads=2)
+        self.assertEqual(parts, 2)
+        self.assertEqual(alone, side_by_side)
+        some = solver().slabSteps
+        slabs, _ = self.run_scene(True, domains=4, threads=2, slabsShare=0.0)
+        self.assertGreater(solver().slabSteps, some + 10)
+        self.assertNotEqual(alone, slabs)
+        self.run_scene(False, domains=4, threads=2)
+        self.assertGreater(solver().slabSteps, 0)
+        with self.assertRaises(ValueError) as e:
+            self.run_scene(False, slabsShare=1.5)
+        self.assertIn("MoreauJeanSolver.slabsShare", str(e.exception))
+
     def test_parts_solved_side_by_side_move_as_one_after_the_other(self):
         one, _ = self.run_scene(True, threads=1)
         two, parts = self.run_scene(True, threads=2)
