@@ -516,6 +516,7 @@ def run(settings=None, progress=sys.stderr, history_every=0, vtk_dir=None, vtk_e
         "newton_updates_total": solver.newtonUpdates,
         "unconverged_steps": unconverged,
         "impact_steps_short": solver.impactStepsShort,
+        "slab_steps": solver.slabSteps,  # steps solved in slabs (domains > 1, slabs_share), the rest by parts or whole
         "rigid_cells": solver.rigidCells,
         "rigid_checks": solver.rigidChecks,
         "rigid_refused": solver.rigidRefused,

@@ -349,6 +349,8 @@ class Outputs(unittest.TestCase):
         self.assertEqual(O.engines[-1].domains, 4)  # the steps after them on the run's domains
         self.assertNotEqual(later_four["sweeps_total"], later_one["sweeps_total"])
         self.assertLess(later_four["energy_closure_error"], 1e-9)
+        # the tightened steps and one domain take no slab step; the particle's two later steps (one part) go in slabs
+        self.assertEqual((one["slab_steps"], four["slab_steps"], later_one["slab_steps"], later_four["slab_steps"]), (0, 0, 0, 2))
 
     def test_bad_settings_name_the_parameter(self):
         for kwargs, name in ((dict(velocity=-1), "velocity"), (dict(velocity=0.05), "velocity"), (dict(en=1.5), "en"),
