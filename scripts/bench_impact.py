@@ -24,7 +24,7 @@ import statistics
 import sys
 
 from bcm.impact import ImpactSettings, run
-from bcmpost.regression import CRITERION, errors_against, load_reference, meets_criterion, tight_references_of
+from bcmpost.regression import CRITERION, errors_against, load_reference, meets_criterion, percent_off, tight_references_of
 
 #: what is compared: name -> (ImpactSettings overrides, description)
 CONFIGS = {
@@ -145,11 +145,6 @@ def tight_references(path):
         parser.error("--tight %s: cannot be read as JSON lines of impact results (%s)" % (path, e))
 
 
-def percent_off(run_, base, key):
-    """run_[key] relative to base[key] in percent (0 where base[key] is 0)."""
-    return 100 * (run_[key] / base[key] - 1) if base[key] else 0.0
-
-
 def case_table():
     """Every configuration once per case; differences from the first configuration on the same case."""
     seeds = args.seeds or [overrides.get("seed", ImpactSettings().seed)]
@@ -168,17 +163,17 @@ def case_table():
                 total[config][0] += r["wall_time_s"]
                 total[config][1] += r["sweeps_total"]
                 total[config][2] += r["unconverged_steps"]
-                rel = lambda key: percent_off(r, first, key)
+                rel = lambda key: percent_off(r[key], first[key])
                 print("%5g %4d %-14s %8.1f %6d %9.1f %6d %7.4f %7.4f %7.4f %4d   %+.2f %%, %+.2f %%, %+.2f %%, %+d"
                       % (v, seed, config, r["wall_time_s"], r["steps"], r["sweeps_total"] / r["steps"], r["unconverged_steps"],
                          r["D_w"], r["eta"], r["e_k2"], r["N_f"], rel("D_w"), rel("eta"), rel("e_k2"), r["N_f"] - first["N_f"]))
                 tights = tight_references_of(r, references) if references else []
                 if tights:
                     if config == args.configs[0] and len(tights) > 1:
-                        span = lambda key: (min(t[key] for t in tights), max(t[key] for t in tights))
+                        span = {key: (min(t[key] for t in tights), max(t[key] for t in tights)) for key in ("D_w", "e_k2", "N_f")}
                         print("%5s %4s %-14s its %d tight runs span D_w %.4f-%.4f, e_k2 %.4f-%.4f (%.2f %%), N_f %d-%d"
-                              % (("", "", "", len(tights)) + span("D_w") + span("e_k2") + (100 * (span("e_k2")[1] / span("e_k2")[0] - 1),)
-                                 + span("N_f")))
+                              % (("", "", "", len(tights)) + span["D_w"] + span["e_k2"] + (percent_off(span["e_k2"][1], span["e_k2"][0]),)
+                                 + span["N_f"]))
                     e = errors_against(r, tights)
                     errors[config].append(e)
                     vs_first, vs_range = e["first"], e["range"]

@@ -33,15 +33,20 @@ def same_impact(a, b):
     return all(a.get(k) == b.get(k) for k in SAME_IMPACT)
 
 
-def tight_reference_of(run, references):
-    """The first of `references` that is the same impact as `run`, or None."""
-    return next((ref for ref in references if same_impact(ref, run)), None)
-
-
 def tight_references_of(run, references):
     """Every one of `references` that is the same impact as `run` (several tight runs of one impact, solved by
     different iterations, show how closely its outputs are determined at all)."""
     return [ref for ref in references if same_impact(ref, run)]
+
+
+def tight_reference_of(run, references):
+    """The first of `references` that is the same impact as `run`, or None."""
+    return next(iter(tight_references_of(run, references)), None)
+
+
+def percent_off(value, base):
+    """value relative to base in percent (0 where base is 0)."""
+    return 100 * (value / base - 1) if base else 0.0
 
 
 def off_range(value, values, relative=True):
@@ -51,9 +56,7 @@ def off_range(value, values, relative=True):
     if low <= value <= high:
         return 0.0
     end = high if value > high else low
-    if not relative:
-        return value - end
-    return 100 * (value / end - 1) if end else 0.0
+    return percent_off(value, end) if relative else value - end
 
 
 #: the accuracy criterion of issue 12 against tight runs: D_w and e_k² within these percentages, N_f within this count
@@ -69,8 +72,8 @@ def errors_against(run, tights):
     """A run's errors against its impact's tight runs: against the first one ("first") and against the range the
     tight runs span ("range": 0 inside it), each {"D_w": %, "e_k2": %, "N_f": count}."""
     first = tights[0]
-    percent = lambda key: 100 * (run[key] / first[key] - 1) if first[key] else 0.0
-    return {"first": {"D_w": percent("D_w"), "e_k2": percent("e_k2"), "N_f": run["N_f"] - first["N_f"]},
+    return {"first": {"D_w": percent_off(run["D_w"], first["D_w"]), "e_k2": percent_off(run["e_k2"], first["e_k2"]),
+                      "N_f": run["N_f"] - first["N_f"]},
             "range": {"D_w": off_range(run["D_w"], [t["D_w"] for t in tights]),
                       "e_k2": off_range(run["e_k2"], [t["e_k2"] for t in tights]),
                       "N_f": off_range(run["N_f"], [t["N_f"] for t in tights], relative=False)}}
